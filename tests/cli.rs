@@ -130,6 +130,47 @@ fn dc_motor_linearised_eigenvalues() {
 }
 
 #[test]
+fn continuous_signal_blocks_simulate_and_linearise_from_model_files() {
+    // A PI whose integral is a signal state: the closed loop's poles.
+    let j = json(&["linearize", "models/reference/pi_cruise.bg", "--json"]);
+    let ev = j["eigenvalues"].as_array().unwrap();
+    assert_eq!(ev.len(), 2);
+    let wd = (0.2f64 - 0.425 * 0.425).sqrt();
+    for e in ev {
+        assert!((e["re"].as_f64().unwrap() + 0.425).abs() < 1e-12, "{e}");
+        assert!((e["im"].as_f64().unwrap().abs() - wd).abs() < 1e-12, "{e}");
+    }
+    // A low-pass from its declared start, against its closed form.
+    let dir = std::env::temp_dir().join(format!("bondcell-blocks-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("sensor.csv");
+    let j = json(&[
+        "simulate",
+        "models/reference/filtered_sensor.bg",
+        "--t-end",
+        "3",
+        "--rtol",
+        "1e-11",
+        "--atol",
+        "1e-13",
+        "--out",
+        csv.to_str().unwrap(),
+        "--json",
+    ]);
+    let tau = 0.05f64;
+    let k = 1.0 + tau * tau;
+    let t = 3.0f64;
+    let exact = 0.1 * (t.cos() + tau * t.sin()) / k + 0.1 * tau * tau / k * (-t / tau).exp();
+    let xf = j["final"]["x_f"].as_f64().unwrap();
+    assert!((xf - exact).abs() < 1e-9, "x_f(3) = {xf} vs {exact}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let first = text.lines().nth(1).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "x_f").unwrap();
+    assert_eq!(first.split(',').nth(col), Some("0.1"), "starts at xf0");
+}
+
+#[test]
 fn simulate_writes_csv_and_json_with_the_analytic_answer() {
     let dir = std::env::temp_dir().join(format!("bondcell-sim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -148,10 +148,10 @@ fn fmpy_validates_and_simulates_the_reference_and_road_models_like_bondcell_simu
     assert!(files.len() >= 7, "{files:?}");
     for f in files {
         let file: &'static str = Box::leak(format!("models/reference/{f}").into_boxed_str());
-        let inputs: &'static [(&'static str, f64)] = if f == "inertia_emulation.bg" {
-            &[("T_pwt", 150.0)]
-        } else {
-            &[]
+        let inputs: &'static [(&'static str, f64)] = match f.as_str() {
+            "inertia_emulation.bg" => &[("T_pwt", 150.0)],
+            "pi_cruise.bg" => &[("r", 1.0)],
+            _ => &[],
         };
         cases.push(Case {
             file,
@@ -272,9 +272,12 @@ fn fmpy_validates_and_simulates_the_reference_and_road_models_like_bondcell_simu
     );
     let bad: Vec<_> = reports.iter().filter(|r| r.status != "ok").collect();
     assert!(bad.is_empty(), "FMPy: {bad:#?}");
+    // One validation per model file: the reference models and the road.
+    let files: std::collections::BTreeSet<&str> = runs.iter().map(|r| r.0).collect();
+    assert!(files.len() >= 10, "{files:?}");
     assert_eq!(
         reports.iter().filter(|r| r.fields[0] == "validate").count(),
-        8
+        files.len()
     );
     for (file, n_set, kind, reference, recorded, out) in runs {
         let got = read_csv(&out).unwrap();

@@ -28,7 +28,7 @@ pub fn run(
     let mut plant = builder
         .build()
         .map_err(|e| Failure::usage(format!("bondcell linearize: {e}")))?;
-    let mut x = vec![0.0; plant.state_count()];
+    let mut x = plant.initial_state().to_vec();
     for (n, v) in model_file::settings(states, "state")? {
         let i = plant
             .state_names()

@@ -101,7 +101,7 @@ pub fn run(o: &Options) -> Outcome {
         .map_err(|e| Failure::usage(e.to_string()))?;
 
     // Initial states: the model's `init`, then `--init`.
-    let mut x0 = vec![0.0; plant.state_count()];
+    let mut x0 = plant.initial_state().to_vec();
     for s in &model.initial_states {
         let el = model.graph.element(s.element);
         let var = if el.kind == ElementKind::I { "p" } else { "q" };

@@ -42,7 +42,9 @@ fn sensed(g: &BondGraph) -> Vec<Vec<usize>> {
                         }
                     }
                 }
-                SignalSource::State(_) | SignalSource::Input => {}
+                // An integral is a state: what its rate reads does not
+                // reach an element's output within an instant.
+                SignalSource::State(_) | SignalSource::Input | SignalSource::Integral { .. } => {}
             }
         }
     }

@@ -44,7 +44,7 @@ use bondcell_graph::{BondGraph, ElementKind, Law};
 pub use bondcell_expr::Notation;
 pub use error::EquationError;
 pub use evaluate::{EvalError, Snapshot};
-pub use relations::State;
+pub use relations::{State, StateOrigin};
 pub use solve::{ImplicitBlock, SolvedLoop};
 pub use system::{Detail, EquationSystem, MergedStorage};
 
@@ -90,7 +90,11 @@ pub fn derive_with(
         .collect();
     let signals = graph
         .signals()
-        .filter(|(_, s)| !rel.inputs.contains(&s.symbol))
+        // Inputs are given and integrals are states: neither is a function.
+        .filter(|(_, s)| {
+            !rel.inputs.contains(&s.symbol)
+                && !matches!(s.source, bondcell_graph::SignalSource::Integral { .. })
+        })
         .map(|(_, s)| (s.symbol, get(s.symbol, &res, &mut pool)))
         .collect();
     let merged = merged_storage(graph, &mut pool, &rel, &res);
@@ -234,7 +238,8 @@ fn merged_storage(
         };
         let mut into = Vec::new();
         for s in &rel.states {
-            let xe = graph.element(s.element);
+            let Some(x) = s.element() else { continue };
+            let xe = graph.element(x);
             if xe.kind != el.kind {
                 continue;
             }
@@ -250,7 +255,7 @@ fn merged_storage(
             let c2 = pool.mul(c, c);
             let add = pool.mul(pd, c2);
             let eq = pool.add(px, add);
-            into.push((s.element, xe.name.clone(), eq));
+            into.push((x, xe.name.clone(), eq));
         }
         out.push(MergedStorage {
             element: d.element,

@@ -3,20 +3,43 @@
 
 use bondcell_causality::{Causality, StorageCausality};
 use bondcell_expr::{ExprId, ExprPool, Symbol, SymbolKind};
-use bondcell_graph::{BondGraph, BondId, ElementId, ElementKind, Law, SignalSource};
+use bondcell_graph::{BondGraph, BondId, ElementId, ElementKind, Law, SignalId, SignalSource};
 
 use crate::error::EquationError;
 
 /// A state of the equations: the energy variable of a storage element in
-/// integral causality.
+/// integral causality, or an integral signal of the signal part.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
-    /// Its symbol (`I1.p`, `K1.q`).
+    /// Its symbol (`I1.p`, `K1.q`, or the signal's name).
     pub symbol: Symbol,
     /// The symbol of its rate, `der(I1.p)`.
     pub rate: Symbol,
-    /// The C or I it belongs to.
-    pub element: ElementId,
+    /// What it belongs to.
+    pub origin: StateOrigin,
+    /// Its value at the start of a run unless told otherwise, an
+    /// expression of parameters: zero for storage (a model's `init` sets
+    /// it), the declared start for an integral signal.
+    pub start: ExprId,
+}
+
+/// Where a state comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateOrigin {
+    /// The p or q of a C or I.
+    Storage(ElementId),
+    /// A signal `integ(rate, start)`: a filter, a controller's integral.
+    Signal(SignalId),
+}
+
+impl State {
+    /// The C or I the state belongs to, if it is one's.
+    pub fn element(&self) -> Option<ElementId> {
+        match self.origin {
+            StateOrigin::Storage(x) => Some(x),
+            StateOrigin::Signal(_) => None,
+        }
+    }
 }
 
 /// A storage element in derivative causality: its energy variable is an
@@ -167,7 +190,7 @@ pub(crate) fn derive(
             }
         }
     }
-    for (_, s) in g.signals() {
+    for (id, s) in g.signals() {
         let def = match s.source {
             SignalSource::Effort(b) => pool.sym(g.bond(b).effort),
             SignalSource::Flow(b) => pool.sym(g.bond(b).flow),
@@ -176,6 +199,20 @@ pub(crate) fn derive(
                 None => continue,
             },
             SignalSource::Expr(e) => e,
+            SignalSource::Integral { rate, start } => {
+                let rate_symbol = pool.symbol(
+                    &format!("der({})", pool.symbol_name(s.symbol)),
+                    SymbolKind::StateRate,
+                );
+                r.states.push(State {
+                    symbol: s.symbol,
+                    rate: rate_symbol,
+                    origin: StateOrigin::Signal(id),
+                    start,
+                });
+                r.defs.push((rate_symbol, rate));
+                continue;
+            }
             SignalSource::Input => {
                 r.inputs.push(s.symbol);
                 continue;
@@ -231,10 +268,12 @@ fn one_port(
             let energy_e = pool.sym(energy);
             let is_i = el.kind == ElementKind::I;
             if integral {
+                let start = pool.num(0.0);
                 r.states.push(State {
                     symbol: energy,
                     rate,
-                    element: x,
+                    origin: StateOrigin::Storage(x),
+                    start,
                 });
                 if is_i {
                     let flow = match el.law {

@@ -663,6 +663,12 @@ impl ExprPool {
                 let m = self.max(x, lo);
                 Ok(self.min(m, hi))
             }
+            // Integration makes a state, which only a signal can be.
+            "integ" => Err(ExprError::NotAllowed {
+                span,
+                name: name.to_string(),
+                reason: "`integ(rate, start)` must be the whole definition of a signal: declare `signal y = integ(...)` and use `y`".into(),
+            }),
             _ => match scope.table(name) {
                 Some(t) => {
                     arity(1)?;

@@ -5,7 +5,7 @@
 
 use std::collections::{BTreeSet, HashMap};
 
-use bondcell_equations::EquationSystem;
+use bondcell_equations::{EquationSystem, StateOrigin};
 use bondcell_expr::{ExprId, ExprPool, Func, Node, Symbol};
 use bondcell_graph::ElementKind;
 use bondcell_lang::Model;
@@ -166,16 +166,22 @@ impl Layout {
             .states
             .iter()
             .map(|s| {
-                let el = model.graph.element(s.element);
-                let what = if el.kind == ElementKind::I {
-                    "momentum p"
-                } else {
-                    "displacement q"
+                let description = match s.origin {
+                    StateOrigin::Storage(x) => {
+                        let el = model.graph.element(x);
+                        let what = if el.kind == ElementKind::I {
+                            "momentum p"
+                        } else {
+                            "displacement q"
+                        };
+                        format!("{what} of {}", el.label())
+                    }
+                    StateOrigin::Signal(_) => "integral signal".to_string(),
                 };
                 StateVar {
                     name: name(&pool, s.symbol),
                     start: 0.0,
-                    description: format!("{what} of {}", el.label()),
+                    description,
                 }
             })
             .collect();
@@ -222,6 +228,14 @@ impl Layout {
                 value,
                 calculated: calc,
             });
+        }
+
+        // An integral signal starts where it says, at the default
+        // parameters (a start is fixed before the run: FMI `start`).
+        for (var, s) in states.iter_mut().zip(&sys.states) {
+            if let StateOrigin::Signal(_) = s.origin {
+                var.start = pool.eval(s.start, &scratch);
+            }
         }
 
         let inputs: Vec<Var> = sys

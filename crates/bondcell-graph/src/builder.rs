@@ -3,7 +3,9 @@
 
 use std::collections::HashMap;
 
-use bondcell_expr::{parse, ExprError, ExprId, ExprPool, Scope, Span, Symbol, SymbolKind, TableId};
+use bondcell_expr::{
+    parse, Ast, AstKind, ExprError, ExprId, ExprPool, Scope, Span, Symbol, SymbolKind, TableId,
+};
 
 use crate::element::{Element, ElementKind, Law, PortCount, PortSymbols};
 use crate::error::{GraphError, GraphErrors};
@@ -62,8 +64,42 @@ pub enum SignalText {
     State(String),
     /// A value from outside, given at run time.
     Input,
-    /// A function of other signals, parameters and time.
+    /// A function of other signals, parameters and time; written
+    /// `integ(rate, start)` (or `integ(rate)`, from zero) it is the time
+    /// integral of `rate`: a continuous state of the signal part, such as a
+    /// filter's output or a PI controller's integral.
     Expr(String),
+}
+
+impl SignalText {
+    /// The signal `integ(rate, start)`: the time integral of `rate` from
+    /// `start` (an expression of parameters).
+    ///
+    /// A first-order low-pass `τ·ẏ = u − y` is
+    /// `SignalText::integral("(u - y)/tau", "0")`.
+    pub fn integral(rate: &str, start: &str) -> SignalText {
+        SignalText::Expr(format!("integ({rate}, {start})"))
+    }
+}
+
+/// Name of the signal form that integrates: `integ(rate, start)`.
+pub const INTEGRAL: &str = "integ";
+
+/// The rate and start of `integ(rate[, start])`, when that is the whole
+/// definition.
+fn integral_parts(ast: &Ast) -> Option<(&Ast, Option<&Ast>)> {
+    match &ast.kind {
+        AstKind::Call { name, args, .. } if name == INTEGRAL && (1..=2).contains(&args.len()) => {
+            Some((&args[0], args.get(1)))
+        }
+        _ => None,
+    }
+}
+
+/// Whether signal text is an integral, by its syntax alone (unparsable
+/// text is not, and is reported where it is lowered).
+fn is_integral(text: &str) -> bool {
+    parse(text).is_ok_and(|ast| integral_parts(&ast).is_some())
 }
 
 #[derive(Clone, Debug)]
@@ -406,10 +442,10 @@ impl<'a> Resolver<'a> {
         }
         for (i, s) in b.signals.iter().enumerate() {
             if declare(&mut self.errors, "signal", &s.name, s.origin) {
-                let kind = if s.source == SignalText::Input {
-                    SymbolKind::Input
-                } else {
-                    SymbolKind::Variable
+                let kind = match &s.source {
+                    SignalText::Input => SymbolKind::Input,
+                    SignalText::Expr(text) if is_integral(text) => SymbolKind::State,
+                    _ => SymbolKind::Variable,
                 };
                 let sym = self.pool.symbol(&s.name, kind);
                 self.globals
@@ -763,24 +799,18 @@ impl<'a> Resolver<'a> {
             };
             match parse(text) {
                 Ok(ast) => {
-                    for (n, _) in ast.names() {
-                        if let Some(Global::Signal(_, j)) = self.globals.get(n) {
-                            deps[i].push(j.index());
+                    // An integral depends on its rate only through its
+                    // state: `y = integ((u - y)/tau)` is no circle.
+                    if integral_parts(&ast).is_none() {
+                        for (n, _) in ast.names() {
+                            if let Some(Global::Signal(_, j)) = self.globals.get(n) {
+                                deps[i].push(j.index());
+                            }
                         }
                     }
                     asts[i] = Some(ast);
                 }
-                Err(e) => {
-                    let span = e
-                        .span()
-                        .and_then(|sp| shift(sp, s.text_offset))
-                        .or(s.origin);
-                    self.errors.push(GraphError::Expression {
-                        owner: s.name.clone(),
-                        source: e,
-                        span,
-                    });
-                }
+                Err(e) => self.expression_error(s, e),
             }
         }
         if let Err(cycle) = topological_order(&deps) {
@@ -793,29 +823,75 @@ impl<'a> Resolver<'a> {
         }
         for (i, s) in b.signals.iter().enumerate() {
             let Some(ast) = &asts[i] else { continue };
-            let mut scope = LawScope {
-                globals: &self.globals,
-                locals: Vec::new(),
-                allow_signals: true,
-                time: self.pool.find_symbol("t"),
-                used_signals: Vec::new(),
-                kind_note: "a signal",
-            };
-            match self.pool.lower(ast, &mut scope) {
-                Ok(id) => signals[i].source = SignalSource::Expr(id),
-                Err(e) => {
-                    let span = e
-                        .span()
-                        .and_then(|sp| shift(sp, s.text_offset))
-                        .or(s.origin);
-                    self.errors.push(GraphError::Expression {
-                        owner: s.name.clone(),
-                        source: e,
-                        span,
-                    });
+            let source = match integral_parts(ast) {
+                None => self.lower_signal(s, ast).map(SignalSource::Expr),
+                Some((rate, start)) => {
+                    let rate = self.lower_signal(s, rate);
+                    let start = match start {
+                        Some(a) => self.lower_start(s, a),
+                        None => Some(self.pool.num(0.0)),
+                    };
+                    rate.zip(start)
+                        .map(|(rate, start)| SignalSource::Integral { rate, start })
                 }
+            };
+            if let Some(source) = source {
+                signals[i].source = source;
             }
         }
+    }
+
+    /// A signal's expression (or an integral's rate) in the pool, or the
+    /// error recorded.
+    fn lower_signal(&mut self, s: &SignalDecl, ast: &Ast) -> Option<ExprId> {
+        let mut scope = LawScope {
+            globals: &self.globals,
+            locals: Vec::new(),
+            allow_signals: true,
+            time: self.pool.find_symbol("t"),
+            used_signals: Vec::new(),
+            kind_note: "a signal",
+        };
+        match self.pool.lower(ast, &mut scope) {
+            Ok(id) => Some(id),
+            Err(e) => {
+                self.expression_error(s, e);
+                None
+            }
+        }
+    }
+
+    /// The start of an integral: parameters and numbers only.
+    fn lower_start(&mut self, s: &SignalDecl, ast: &Ast) -> Option<ExprId> {
+        let start = self.lower_signal(s, ast)?;
+        let time = self.pool.find_symbol("t");
+        let moving =
+            self.pool.symbols_in(start).into_iter().find(|&x| {
+                Some(x) == time || self.pool.symbol_info(x).kind != SymbolKind::Parameter
+            });
+        match moving {
+            None => Some(start),
+            Some(x) => {
+                self.errors.push(GraphError::IntegralStart {
+                    signal: s.name.clone(),
+                    name: self.pool.symbol_name(x).to_string(),
+                    span: shift(ast.span, s.text_offset).or(s.origin),
+                });
+                None
+            }
+        }
+    }
+
+    fn expression_error(&mut self, s: &SignalDecl, e: ExprError) {
+        let span = e
+            .span()
+            .and_then(|sp| shift(sp, s.text_offset))
+            .or(s.origin);
+        self.errors.push(GraphError::Expression {
+            owner: s.name.clone(),
+            source: e,
+            span,
+        });
     }
 
     fn resolve_elements(

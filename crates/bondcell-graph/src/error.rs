@@ -140,6 +140,18 @@ pub enum GraphError {
         /// Where the first is declared.
         span: Option<Span>,
     },
+    /// The start of an integral signal that depends on something that
+    /// changes (a signal, an input, time): a start value is fixed before
+    /// the run.
+    #[error("signal `{signal}`: the start of `integ(rate, start)` may use parameters only, not `{name}`")]
+    IntegralStart {
+        /// The signal.
+        signal: String,
+        /// What the start uses.
+        name: String,
+        /// Where.
+        span: Option<Span>,
+    },
     /// A parameter that is not a finite number.
     #[error("parameter `{name}` is {value}, not a finite number")]
     NotFinite {
@@ -179,6 +191,7 @@ impl GraphError {
             | GraphError::SignalIntoUnmodulated { span, .. }
             | GraphError::NotAStorage { span, .. }
             | GraphError::Circular { span, .. }
+            | GraphError::IntegralStart { span, .. }
             | GraphError::NotFinite { span, .. } => *span,
         }
     }

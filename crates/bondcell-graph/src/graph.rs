@@ -87,6 +87,15 @@ pub enum SignalSource {
     Input,
     /// A function of other signals, parameters and time.
     Expr(ExprId),
+    /// The time integral of a function of signals, parameters and time,
+    /// from a start value given by parameters: a state of the signal part,
+    /// integrated with the graph's own states (`integ(rate, start)`).
+    Integral {
+        /// Its time derivative.
+        rate: ExprId,
+        /// Its value at the start of a run (an expression of parameters).
+        start: ExprId,
+    },
 }
 
 /// A signal: a named value that modulated elements may use. No power flows

@@ -173,3 +173,71 @@ fn a_one_port_with_two_bonds_is_a_bond_count_error() {
         .iter()
         .all(|e| !e.to_string().contains("One") && !e.to_string().contains("MR")));
 }
+
+/// A source on a resistor: something for signals to live beside.
+fn resistor(b: &mut GraphBuilder) {
+    b.element(K::Se, "E", L::value("1"))
+        .element(K::R, "Rl", L::value("2"))
+        .bond("E", "Rl");
+}
+
+#[test]
+fn integral_signals_are_states_that_break_signal_circles() {
+    let mut b = GraphBuilder::new();
+    resistor(&mut b);
+    b.parameter("tau", 0.1).parameter("y0", 1.0);
+    b.signal("u", SignalText::Input)
+        // Reads itself through its rate: a state, not a circle.
+        .signal("y", SignalText::integral("(u - y)/tau", "2*y0"))
+        .signal("z", SignalText::Expr("integ(y)".into()));
+    let g = b.build().unwrap();
+    let y = g.signals().find(|(_, s)| s.name == "y").unwrap().1;
+    let bondcell_graph::SignalSource::Integral { start, .. } = y.source else {
+        panic!("{:?}", y.source)
+    };
+    assert_eq!(g.pool().eval(start, &g.parameter_values()), 2.0);
+    let z = g.signals().find(|(_, s)| s.name == "z").unwrap().1;
+    assert!(matches!(
+        z.source,
+        bondcell_graph::SignalSource::Integral { start, .. } if g.pool().as_const(start) == Some(0.0)
+    ));
+    // Without `integ` the same reference is an algebraic circle.
+    let mut b = GraphBuilder::new();
+    resistor(&mut b);
+    b.signal("y", SignalText::Expr("1 - y".into()));
+    assert!(errors(&b)
+        .iter()
+        .any(|e| matches!(e, GraphError::Circular { .. })));
+}
+
+#[test]
+fn integrals_are_whole_signals_with_a_fixed_start() {
+    let mut b = GraphBuilder::new();
+    resistor(&mut b);
+    b.signal("u", SignalText::Input)
+        .signal("moving", SignalText::integral("u", "u"))
+        .signal("timed", SignalText::integral("u", "t"))
+        .signal("nested", SignalText::Expr("2*integ(u)".into()));
+    b.element(K::MSe, "M", L::value("integ(u)"))
+        .element(K::R, "Rm", L::value("1"))
+        .bond("M", "Rm");
+    let e = errors(&b);
+    for (signal, used) in [("moving", "u"), ("timed", "t")] {
+        assert!(
+            e.iter().any(
+                |e| matches!(e, GraphError::IntegralStart { signal: s, name, .. }
+                if s == signal && name == used)
+            ),
+            "{signal}: {e:?}"
+        );
+    }
+    for owner in ["nested", "M"] {
+        assert!(
+            e.iter().any(
+                |e| matches!(e, GraphError::Expression { owner: o, source, .. }
+                if o == owner && source.to_string().contains("whole definition of a signal"))
+            ),
+            "{owner}: {e:?}"
+        );
+    }
+}

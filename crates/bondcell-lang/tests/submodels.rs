@@ -271,3 +271,55 @@ fn warnings_do_not_stop_a_model() {
         "{w}"
     );
 }
+
+#[test]
+fn continuous_controllers_inside_instances_keep_their_own_integrals() {
+    // A PI speed loop as a sub-model: its integral `z` becomes a state per
+    // instance, with the instance's start.
+    let text = "\
+model cruise(kp = 800, ki = 200, z0 = 0)
+    input r [m/s]
+    signal v = flow(car)
+    signal z = integ(r - v, z0) [m]
+    MSe drive = kp*(r - v) + ki*z
+    1 body
+    I car = 1000
+    R drag = 50
+    bond drive -> body -> car, drag
+end
+use cruise as a
+use cruise as b(z0 = 0.25)
+";
+    let m = ok(text);
+    let values = m.graph.parameter_values();
+    let integrals: Vec<(String, f64)> = m
+        .graph
+        .signals()
+        .filter_map(|(_, s)| match s.source {
+            bondcell_graph::SignalSource::Integral { start, .. } => {
+                Some((s.name.clone(), m.graph.pool().eval(start, &values)))
+            }
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        integrals,
+        [("a.z".to_string(), 0.0), ("b.z".to_string(), 0.25)]
+    );
+}
+
+#[test]
+fn integ_outside_a_whole_signal_is_refused_where_it_is_written() {
+    let text = "\
+input u
+signal y = 2*integ(u)
+Se E = 1
+R Rl = integ(u)
+bond E -> Rl
+";
+    let e = errors(text);
+    assert!(e.contains("t.bg:2:14"), "{e}");
+    assert!(e.contains("whole definition of a signal"), "{e}");
+    let e = errors("input u\nsignal y = integ(u, u)\nSe E = 1\nR Rl = 1\nbond E -> Rl\n");
+    assert!(e.contains("parameters only"), "{e}");
+}

@@ -281,7 +281,7 @@ pub fn draw(graph: &BondGraph, causality: &Causality) -> Drawing {
         .collect();
     for (sid, s) in graph.signals() {
         let from: Option<(Pt, Option<BoxRect>)> = match s.source {
-            SignalSource::Input | SignalSource::Expr(_) => geo
+            SignalSource::Input | SignalSource::Expr(_) | SignalSource::Integral { .. } => geo
                 .signals
                 .get(sid.index())
                 .copied()
@@ -309,13 +309,11 @@ pub fn draw(graph: &BondGraph, causality: &Causality) -> Drawing {
                 format!("state of {}", graph.element(x).name)
             }
             SignalSource::Input => "input".to_string(),
+            SignalSource::Integral { .. } => "integral".to_string(),
             _ => "expression".to_string(),
         };
         sc.group(&format!("signal {} ({what})", s.name));
-        if let (Some(b), true) = (
-            start_box,
-            matches!(s.source, SignalSource::Input | SignalSource::Expr(_)),
-        ) {
+        if let (Some(b), true) = (start_box, crate::layout::has_label(&s.source)) {
             let cap = font.cap_height(SIGNAL_SIZE);
             let (cx, cy) = b.center();
             sc.text(

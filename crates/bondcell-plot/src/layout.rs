@@ -113,9 +113,13 @@ enum Node {
     Signal(usize),
 }
 
-/// Signals drawn as a label of their own: those from outside the graph.
+/// Signals drawn as a label of their own: those from outside the graph
+/// and those computed (or integrated) by the signal part.
 pub(crate) fn has_label(source: &SignalSource) -> bool {
-    matches!(source, SignalSource::Input | SignalSource::Expr(_))
+    matches!(
+        source,
+        SignalSource::Input | SignalSource::Expr(_) | SignalSource::Integral { .. }
+    )
 }
 
 fn is_backbone(kind: ElementKind) -> bool {

@@ -64,6 +64,7 @@ struct NewtonBlock {
 /// `y = g(x, u, t)`.
 #[derive(Clone, Debug)]
 pub struct Plant {
+    initial: Vec<f64>,
     n_states: usize,
     n_inputs: usize,
     n_vars: usize,
@@ -242,6 +243,14 @@ impl Plant {
         vars.extend(&sys.inputs);
         vars.push(sys.time);
         let n_states = state_names.len();
+        // Where each state starts unless told otherwise: integral signals
+        // at their declared start, storage and meters at zero.
+        let mut initial: Vec<f64> = sys
+            .states
+            .iter()
+            .map(|s| pool.eval(s.start, &scratch))
+            .collect();
+        initial.resize(n_states, 0.0);
         let n_inputs = sys.inputs.len();
         let mut blocks = Vec::new();
         for b in &sys.implicit {
@@ -336,6 +345,7 @@ impl Plant {
         let diagnostics: Vec<(String, ExprId)> = diag_names.into_iter().zip(diag_roots).collect();
         let n_vars = vars.len();
         Ok(Plant {
+            initial,
             n_states,
             n_inputs,
             n_vars,
@@ -399,6 +409,13 @@ impl Plant {
     /// Number of states.
     pub fn state_count(&self) -> usize {
         self.n_states
+    }
+
+    /// The state a run starts from unless told otherwise: each integral
+    /// signal's declared start (at the compiled parameters), zero for the
+    /// rest.
+    pub fn initial_state(&self) -> &[f64] {
+        &self.initial
     }
 
     /// Names of the states.
