@@ -40,7 +40,7 @@ mod scratch;
 pub use error::ExprError;
 pub use eval::Tape;
 pub use hash::{FastHasher, FastMap, FastSet};
-pub use node::{Cmp, ExprId, Func, Node, Operands, Symbol, SymbolKind, TableId};
+pub use node::{Cmp, ExprId, Func, MapId, Node, Operands, Symbol, SymbolKind, TableId};
 pub use parse::{parse, Ast, AstKind, AutoSymbols, BinOp, Scope, Span, MAX_DEPTH, MAX_NESTING};
 pub use pool::{ExprPool, SymbolInfo, Table};
 pub use print::{format_number, latex_name, Notation};

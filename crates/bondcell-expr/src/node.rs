@@ -176,6 +176,11 @@ impl Cmp {
     }
 }
 
+/// Handle of a 2-D look-up table stored in the pool (as 1-D tables).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+#[repr(transparent)]
+pub struct MapId(pub(crate) u32);
+
 /// Handle of a 1-D look-up table stored in the pool.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
 #[repr(transparent)]

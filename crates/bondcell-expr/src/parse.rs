@@ -8,7 +8,7 @@
 //! tighter than unary minus: `-x^2 = -(x^2)`), then numbers, names
 //! (`rho`, `M1.f`), calls `f(a, b)` and parentheses.
 
-use crate::node::{Cmp, ExprId, Func, SymbolKind, TableId};
+use crate::node::{Cmp, ExprId, Func, MapId, SymbolKind, TableId};
 use crate::pool::ExprPool;
 use crate::ExprError;
 
@@ -533,6 +533,11 @@ pub trait Scope {
     fn table(&mut self, _name: &str) -> Option<TableId> {
         None
     }
+
+    /// A 2-D table the expression may call as `name(x, y)`.
+    fn map(&mut self, _name: &str) -> Option<MapId> {
+        None
+    }
 }
 
 /// A scope in which every name is a symbol of one kind, created on first use
@@ -669,13 +674,19 @@ impl ExprPool {
                 name: name.to_string(),
                 reason: "`integ(rate, start)` must be the whole definition of a signal: declare `signal y = integ(...)` and use `y`".into(),
             }),
-            _ => match scope.table(name) {
-                Some(t) => {
+            _ => match (scope.table(name), scope.map(name)) {
+                (Some(t), _) => {
                     arity(1)?;
                     let x = self.lower(&args[0], scope)?;
                     Ok(self.table_lookup(t, x))
                 }
-                None => Err(ExprError::UnknownFunction {
+                (None, Some(m)) => {
+                    arity(2)?;
+                    let x = self.lower(&args[0], scope)?;
+                    let y = self.lower(&args[1], scope)?;
+                    Ok(self.map_lookup(m, x, y))
+                }
+                (None, None) => Err(ExprError::UnknownFunction {
                     span,
                     name: name.to_string(),
                 }),

@@ -3,7 +3,7 @@
 
 use crate::hash::{FastMap, FastSet};
 
-use crate::node::{Cmp, ExprId, Func, Node, Symbol, SymbolKind, TableId};
+use crate::node::{Cmp, ExprId, Func, MapId, Node, Symbol, SymbolKind, TableId};
 use crate::ExprError;
 
 /// A named symbol of the pool.
@@ -83,6 +83,36 @@ pub struct ExprPool {
     symbol_nodes: Vec<ExprId>,
     symbol_index: FastMap<String, Symbol>,
     tables: Vec<Table>,
+    /// 2-D tables: (weight, row) 1-D tables per row.
+    maps: Vec<Vec<(TableId, TableId)>>,
+}
+
+/// At least one point, finite numbers, strictly increasing breakpoints.
+fn check_table(name: &str, x: &[f64], y: &[f64]) -> Result<(), ExprError> {
+    let bad = |reason: String| ExprError::BadTable {
+        name: name.to_string(),
+        reason,
+    };
+    if x.is_empty() || x.len() != y.len() {
+        return Err(bad(format!(
+            "{} breakpoints but {} values",
+            x.len(),
+            y.len()
+        )));
+    }
+    if let Some(i) = x.iter().chain(y).position(|v| !v.is_finite()) {
+        return Err(bad(format!(
+            "entry {} is not a finite number",
+            i % x.len() + 1
+        )));
+    }
+    if let Some(i) = x.windows(2).position(|w| w[1] <= w[0]) {
+        return Err(bad(format!(
+            "breakpoint {} is not larger than the one before it",
+            i + 2
+        )));
+    }
+    Ok(())
 }
 
 fn bits(v: f64) -> u64 {
@@ -207,24 +237,7 @@ impl ExprPool {
         x: Vec<f64>,
         y: Vec<f64>,
     ) -> Result<TableId, ExprError> {
-        if x.is_empty() || x.len() != y.len() {
-            return Err(ExprError::BadTable {
-                name: name.to_string(),
-                reason: format!("{} breakpoints but {} values", x.len(), y.len()),
-            });
-        }
-        if let Some(i) = x.iter().chain(&y).position(|v| !v.is_finite()) {
-            return Err(ExprError::BadTable {
-                name: name.to_string(),
-                reason: format!("entry {} is not a finite number", i % x.len() + 1),
-            });
-        }
-        if let Some(i) = x.windows(2).position(|w| w[1] <= w[0]) {
-            return Err(ExprError::BadTable {
-                name: name.to_string(),
-                reason: format!("breakpoint {} is not larger than the one before it", i + 2),
-            });
-        }
+        check_table(name, &x, &y)?;
         let id = TableId(self.tables.len() as u32);
         self.tables.push(Table {
             name: name.to_string(),
@@ -237,6 +250,71 @@ impl ExprPool {
     /// A stored table.
     pub fn table(&self, id: TableId) -> &Table {
         &self.tables[id.0 as usize]
+    }
+
+    /// Store a 2-D table `z[j][i]` over breakpoints `x[i]` (first argument)
+    /// and `y[j]` (second), interpolated bilinearly and held beyond the
+    /// edges.
+    ///
+    /// It is stored as 1-D tables, which every pass already knows: one per
+    /// row, `z[j](x)`, and one weight per row, the hat function of `y[j]`
+    /// (1 at `y[j]`, 0 at the other breakpoints). Then
+    /// `z(x, y) = Σⱼ wⱼ(y)·zⱼ(x)` is exactly the bilinear interpolation,
+    /// clamped at the edges because the hats of the outer rows are held at
+    /// 1 beyond them; derivatives, native code and FMUs follow for free.
+    /// An evaluation costs two 1-D look-ups per row: fine for the maps of a
+    /// powertrain (10-20 rows).
+    pub fn add_map(
+        &mut self,
+        name: &str,
+        x: Vec<f64>,
+        y: Vec<f64>,
+        z: Vec<Vec<f64>>,
+    ) -> Result<MapId, ExprError> {
+        let bad = |reason: String| ExprError::BadTable {
+            name: name.to_string(),
+            reason,
+        };
+        if z.len() != y.len() {
+            return Err(bad(format!(
+                "{} breakpoints of the second argument but {} rows",
+                y.len(),
+                z.len()
+            )));
+        }
+        if let Some(j) = z.iter().position(|row| row.len() != x.len()) {
+            return Err(bad(format!(
+                "row {} has {} values for {} breakpoints of the first argument",
+                j + 1,
+                z[j].len(),
+                x.len()
+            )));
+        }
+        check_table(name, &y, &vec![0.0; y.len()])?;
+        let mut rows = Vec::with_capacity(y.len());
+        for (j, row) in z.into_iter().enumerate() {
+            let hat: Vec<f64> = (0..y.len()).map(|k| f64::from(u8::from(k == j))).collect();
+            let weight = self.add_table(&format!("{name}.w{j}"), y.clone(), hat)?;
+            let values = self.add_table(&format!("{name}.z{j}"), x.clone(), row)?;
+            rows.push((weight, values));
+        }
+        let id = MapId(self.maps.len() as u32);
+        self.maps.push(rows);
+        Ok(id)
+    }
+
+    /// `z(x, y)` of a 2-D table: `Σⱼ wⱼ(y)·zⱼ(x)`.
+    pub fn map_lookup(&mut self, m: MapId, x: ExprId, y: ExprId) -> ExprId {
+        let rows = self.maps[m.0 as usize].clone();
+        let terms: Vec<ExprId> = rows
+            .into_iter()
+            .map(|(weight, values)| {
+                let w = self.table_lookup(weight, y);
+                let z = self.table_lookup(values, x);
+                self.mul(w, z)
+            })
+            .collect();
+        self.sum(terms)
     }
 
     // ----- constructors that simplify ------------------------------------

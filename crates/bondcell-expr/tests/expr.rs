@@ -208,3 +208,79 @@ fn power_chains_are_refused_not_a_stack_overflow() {
     assert!(parse(&chain).is_err());
     assert!(parse("x^y^z").is_ok());
 }
+
+/// Bilinear interpolation written out: find the cell, weigh its corners.
+fn bilinear(xs: &[f64], ys: &[f64], z: &[Vec<f64>], x: f64, y: f64) -> f64 {
+    let cell = |v: f64, b: &[f64]| -> (usize, f64) {
+        if v <= b[0] {
+            return (0, 0.0);
+        }
+        if v >= b[b.len() - 1] {
+            return (b.len() - 2, 1.0);
+        }
+        let i = b.windows(2).position(|w| v <= w[1]).unwrap();
+        (i, (v - b[i]) / (b[i + 1] - b[i]))
+    };
+    let ((i, s), (j, r)) = (cell(x, xs), cell(y, ys));
+    (1.0 - r) * ((1.0 - s) * z[j][i] + s * z[j][i + 1])
+        + r * ((1.0 - s) * z[j + 1][i] + s * z[j + 1][i + 1])
+}
+
+#[test]
+fn two_dimensional_tables_interpolate_bilinearly_and_hold_at_the_edges() {
+    let xs = vec![0.0, 100.0, 250.0, 400.0];
+    let ys = vec![0.0, 0.5, 1.0];
+    let z = vec![
+        vec![0.0, -5.0, -10.0, -20.0],
+        vec![10.0, 40.0, 55.0, 30.0],
+        vec![20.0, 90.0, 120.0, 80.0],
+    ];
+    let mut pool = ExprPool::new();
+    let m = pool
+        .add_map("torque", xs.clone(), ys.clone(), z.clone())
+        .unwrap();
+    let (w, u) = (
+        pool.var("w", SymbolKind::State),
+        pool.var("u", SymbolKind::State),
+    );
+    let e = pool.map_lookup(m, w, u);
+    let dw = pool.derivative(e, pool.find_symbol("w").unwrap());
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..500 {
+        // Inside and beyond the edges on both axes.
+        let (x, y) = (-50.0 + 500.0 * next(), -0.2 + 1.4 * next());
+        let v = values(&pool, &[("w", x), ("u", y)]);
+        let got = pool.eval(e, &v);
+        let want = bilinear(&xs, &ys, &z, x, y);
+        assert!((got - want).abs() < 1e-12, "({x}, {y}): {got} vs {want}");
+        let h = 1e-6;
+        let fd = (bilinear(&xs, &ys, &z, x + h, y) - bilinear(&xs, &ys, &z, x - h, y)) / (2.0 * h);
+        if xs.iter().all(|b| (x - b).abs() > 1e-3) {
+            assert!((pool.eval(dw, &v) - fd).abs() < 1e-6, "∂/∂w at ({x}, {y})");
+        }
+    }
+    // At a breakpoint pair the table gives its entry.
+    let v = values(&pool, &[("w", 250.0), ("u", 0.5)]);
+    assert_eq!(pool.eval(e, &v), 55.0);
+    // Rows that do not match the axes are refused with the row.
+    let err = pool
+        .add_map(
+            "bad",
+            xs.clone(),
+            ys.clone(),
+            vec![vec![0.0; 4], vec![0.0; 3], vec![0.0; 4]],
+        )
+        .unwrap_err();
+    assert!(err.to_string().contains("row 2"), "{err}");
+    assert!(pool
+        .add_map("bad", xs, vec![0.0, 1.0, 1.0], z)
+        .unwrap_err()
+        .to_string()
+        .contains("breakpoint 3"));
+}

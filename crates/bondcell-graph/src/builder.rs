@@ -4,7 +4,8 @@
 use std::collections::HashMap;
 
 use bondcell_expr::{
-    parse, Ast, AstKind, ExprError, ExprId, ExprPool, Scope, Span, Symbol, SymbolKind, TableId,
+    parse, Ast, AstKind, ExprError, ExprId, ExprPool, MapId, Scope, Span, Symbol, SymbolKind,
+    TableId,
 };
 
 use crate::element::{Element, ElementKind, Law, PortCount, PortSymbols};
@@ -145,7 +146,10 @@ struct SignalDecl {
 struct TableDecl {
     name: String,
     x: Vec<f64>,
+    /// Values (1-D), or the breakpoints of the second argument (2-D).
     y: Vec<f64>,
+    /// 2-D only: `z[j][i]` at `(x[i], y[j])`.
+    z: Option<Vec<Vec<f64>>>,
     origin: Option<Span>,
 }
 
@@ -269,6 +273,23 @@ impl GraphBuilder {
             name: name.to_string(),
             x,
             y,
+            z: None,
+            origin: None,
+        });
+        self.last = Some(LastDecl(Last::Table(self.tables.len() - 1)));
+        self
+    }
+
+    /// Declare a 2-D look-up table callable in laws as `name(x, y)`:
+    /// `z[j][i]` is its value at `(x[i], y[j])`, interpolated bilinearly
+    /// and held beyond the edges (an engine map: torque by speed and
+    /// throttle).
+    pub fn table2(&mut self, name: &str, x: Vec<f64>, y: Vec<f64>, z: Vec<Vec<f64>>) -> &mut Self {
+        self.tables.push(TableDecl {
+            name: name.to_string(),
+            x,
+            y,
+            z: Some(z),
             origin: None,
         });
         self.last = Some(LastDecl(Last::Table(self.tables.len() - 1)));
@@ -356,6 +377,7 @@ enum Global {
     Param(Symbol),
     Signal(Symbol, SignalId),
     Table(TableId),
+    Map(MapId),
 }
 
 impl<'a> Resolver<'a> {
@@ -454,9 +476,19 @@ impl<'a> Resolver<'a> {
         }
         for t in &b.tables {
             if declare(&mut self.errors, "table", &t.name, t.origin) {
-                match self.pool.add_table(&t.name, t.x.clone(), t.y.clone()) {
-                    Ok(id) => {
-                        self.globals.insert(t.name.clone(), Global::Table(id));
+                let stored = match &t.z {
+                    None => self
+                        .pool
+                        .add_table(&t.name, t.x.clone(), t.y.clone())
+                        .map(Global::Table),
+                    Some(z) => self
+                        .pool
+                        .add_map(&t.name, t.x.clone(), t.y.clone(), z.clone())
+                        .map(Global::Map),
+                };
+                match stored {
+                    Ok(global) => {
+                        self.globals.insert(t.name.clone(), global);
                     }
                     Err(source) => self.errors.push(GraphError::Expression {
                         owner: t.name.clone(),
@@ -1066,6 +1098,13 @@ impl Scope for ParamScope<'_> {
             _ => None,
         }
     }
+
+    fn map(&mut self, name: &str) -> Option<MapId> {
+        match self.globals.get(name) {
+            Some(Global::Map(m)) => Some(*m),
+            _ => None,
+        }
+    }
 }
 
 /// Names inside a law: the element's own port variables, parameters, time,
@@ -1103,6 +1142,11 @@ impl Scope for LawScope<'_> {
                 name: name.to_string(),
                 reason: "it is a table: call it as `name(x)`".into(),
             }),
+            Some(Global::Map(_)) => Err(ExprError::NotAllowed {
+                span,
+                name: name.to_string(),
+                reason: "it is a 2-D table: call it as `name(x, y)`".into(),
+            }),
             None if ["e", "f", "p", "q"].contains(&name) => Err(ExprError::NotAllowed {
                 span,
                 name: name.to_string(),
@@ -1122,6 +1166,13 @@ impl Scope for LawScope<'_> {
     fn table(&mut self, name: &str) -> Option<TableId> {
         match self.globals.get(name) {
             Some(Global::Table(t)) => Some(*t),
+            _ => None,
+        }
+    }
+
+    fn map(&mut self, name: &str) -> Option<MapId> {
+        match self.globals.get(name) {
+            Some(Global::Map(m)) => Some(*m),
             _ => None,
         }
     }

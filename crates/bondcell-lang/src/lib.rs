@@ -53,6 +53,7 @@
 //! | `bond body -> I1, R1, R2` | a fan-out (and `bond a, b -> j` a fan-in); one side of each `->` is a single element |
 //! | `bond w2: TF2 -> body` | a named bond (its variables are `w2.e`, `w2.f`; sense it with `flow(w2)`) |
 //! | `table ice(w) = [0, 314] -> [96, 120]` | a 1-D table, called in laws as `ice(x)` (linear, clamped ends) |
+//! | `table map(w, u) = [0, 300], [0, 1] -> [[0, 5], [90, 60]]` | a 2-D table, called as `map(w, u)`: one row per breakpoint of `u`, bilinear, clamped edges |
 //! | `model road(M = 1300 [kg], r_w) … end` | a sub-model with header parameters (`r_w` without default must be given) |
 //! | `port shaft = wheel` | inside a model: an element the outside may bond to |
 //! | `use road as car(M = 1500)` | an instance: its names become `car.…`; bond to `car.shaft` |

@@ -173,6 +173,7 @@ struct FlatTable {
     name: String,
     x: Vec<f64>,
     y: Vec<f64>,
+    z: Option<Vec<Vec<f64>>>,
     span: Span,
 }
 
@@ -919,12 +920,22 @@ impl<'f> Lowerer<'f> {
                         span: d.span,
                     });
                 }
-                DeclKind::Table { name, x, y, .. } => self.tables.push(FlatTable {
-                    name: full(name),
-                    x: x.iter().map(|n| n.value).collect(),
-                    y: y.iter().map(|n| n.value).collect(),
-                    span: d.span,
-                }),
+                DeclKind::Table {
+                    name, x, y, rows, ..
+                } => {
+                    let values = |v: &[crate::syntax::Number]| {
+                        v.iter().map(|n| n.value).collect::<Vec<f64>>()
+                    };
+                    self.tables.push(FlatTable {
+                        name: full(name),
+                        x: values(x),
+                        y: values(y),
+                        z: rows
+                            .as_ref()
+                            .map(|r| r.iter().map(|row| values(row)).collect()),
+                        span: d.span,
+                    })
+                }
                 DeclKind::Bond { .. } => bonds.push(d),
                 DeclKind::Port { name, target } => ports.push((name, target)),
                 DeclKind::Use {
@@ -1410,7 +1421,11 @@ impl<'f> Lowerer<'f> {
             }
         }
         for t in &self.tables {
-            b.table(&t.name, t.x.clone(), t.y.clone()).at(t.span);
+            match &t.z {
+                None => b.table(&t.name, t.x.clone(), t.y.clone()),
+                Some(z) => b.table2(&t.name, t.x.clone(), t.y.clone(), z.clone()),
+            }
+            .at(t.span);
         }
         for e in &elements {
             let law = match &e.law {

@@ -821,24 +821,47 @@ impl<'a> LineParser<'a> {
 
     fn table(&mut self) -> Result<Stmt, Diagnostic> {
         let name = self.decl_name("a table name after `table`")?;
-        let arg = if self.eat(|t| *t == Tok::LParen).is_some() {
-            let a = self.ident("the name of the table's argument")?;
+        let mut args = Vec::new();
+        if self.eat(|t| *t == Tok::LParen).is_some() {
+            args.push(self.ident("the name of the table's argument")?);
+            if self.eat(|t| *t == Tok::Comma).is_some() {
+                args.push(self.ident("the name of the table's second argument")?);
+            }
             if self.eat(|t| *t == Tok::RParen).is_none() {
                 return Err(
                     Diagnostic::error(format!("expected `)`, found {}", self.found()))
                         .at(self.here())
-                        .label("expected `)`"),
+                        .label("expected `)`")
+                        .note("a table has one argument, or two for a 2-D table"),
                 );
             }
-            Some(a)
+        }
+        let two_d = args.len() == 2;
+        self.expect_eq(
+            &format!("table {}", name.name),
+            &if two_d {
+                format!(
+                    "table {}(x, y) = [0, 1], [0, 1] -> [[0, 1], [1, 2]]",
+                    name.name
+                )
+            } else {
+                format!("table {}(x) = [0, 1] -> [0, 1]", name.name)
+            },
+        )?;
+        let (x, x_span) = self.number_list("breakpoints")?;
+        let second = if two_d {
+            if self.eat(|t| *t == Tok::Comma).is_none() {
+                return Err(Diagnostic::error(format!(
+                    "expected `,` and the breakpoints of the second argument, found {}",
+                    self.found()
+                ))
+                .at(self.here())
+                .label("expected `,`"));
+            }
+            Some(self.number_list("breakpoints of the second argument")?)
         } else {
             None
         };
-        self.expect_eq(
-            &format!("table {}", name.name),
-            &format!("table {}(x) = [0, 1] -> [0, 1]", name.name),
-        )?;
-        let (x, x_span) = self.number_list("breakpoints")?;
         if self.eat(|t| *t == Tok::Arrow).is_none() {
             return Err(Diagnostic::error(format!(
                 "expected `->` between the breakpoints and the values, found {}",
@@ -847,34 +870,112 @@ impl<'a> LineParser<'a> {
             .at(self.here())
             .label("expected `->`"));
         }
-        let (y, y_span) = self.number_list("values")?;
+        let (y, rows) = match second {
+            None => {
+                let (y, y_span) = self.number_list("values")?;
+                if !x.is_empty() && x.len() != y.len() {
+                    return Err(Diagnostic::error(format!(
+                        "table `{}` has {} breakpoints but {} values",
+                        name.name,
+                        x.len(),
+                        y.len()
+                    ))
+                    .at(y_span)
+                    .label(format!("expected {} values", x.len())));
+                }
+                (y, None)
+            }
+            Some((y, y_span)) => {
+                let rows = self.rows(&name.name, x.len(), y.len(), y_span)?;
+                (y, Some(rows))
+            }
+        };
         self.finish("the table")?;
-        if x.is_empty() {
+        if x.is_empty() || y.is_empty() {
             return Err(
                 Diagnostic::error(format!("table `{}` has no points", name.name))
                     .at(x_span)
                     .label("empty"),
             );
         }
-        if x.len() != y.len() {
-            return Err(Diagnostic::error(format!(
-                "table `{}` has {} breakpoints but {} values",
-                name.name,
-                x.len(),
-                y.len()
-            ))
-            .at(y_span)
-            .label(format!("expected {} values", x.len())));
+        let axes: &[&[Number]] = if two_d { &[&x, &y] } else { &[&x] };
+        for axis in axes {
+            if let Some(w) = axis.windows(2).find(|w| w[1].value <= w[0].value) {
+                return Err(Diagnostic::error(format!(
+                    "the breakpoints of table `{}` must increase",
+                    name.name
+                ))
+                .at(w[1].span)
+                .label(format!("not larger than {}", w[0].value)));
+            }
         }
-        if let Some(w) = x.windows(2).find(|w| w[1].value <= w[0].value) {
+        let arg = args.into_iter().next();
+        self.decl(DeclKind::Table {
+            name,
+            arg,
+            x,
+            y,
+            rows,
+        })
+    }
+
+    /// The rows `[[z…], [z…], …]` of a 2-D table: one per breakpoint of the
+    /// second argument, each with one value per breakpoint of the first.
+    fn rows(
+        &mut self,
+        table: &str,
+        n_x: usize,
+        n_y: usize,
+        y_span: Span,
+    ) -> Result<Vec<Vec<Number>>, Diagnostic> {
+        let Some(open) = self.eat(|t| *t == Tok::LBracket) else {
             return Err(Diagnostic::error(format!(
-                "the breakpoints of table `{}` must increase",
-                name.name
+                "expected `[[` before the rows of table `{table}`, found {}",
+                self.found()
             ))
-            .at(w[1].span)
-            .label(format!("not larger than {}", w[0].value)));
+            .at(self.here())
+            .label("expected `[`")
+            .note("a 2-D table's values are rows, one per breakpoint of the second argument: `[[z11, z12], [z21, z22]]`"));
+        };
+        let mut rows = Vec::new();
+        loop {
+            if let Some(close) = self.eat(|t| *t == Tok::RBracket) {
+                if rows.len() != n_y {
+                    return Err(Diagnostic::error(format!(
+                        "table `{table}` has {n_y} breakpoints in its second argument but {} rows",
+                        rows.len()
+                    ))
+                    .at(Span::new(open.span.start, close.span.end))
+                    .label(format!("expected {n_y} rows"))
+                    .note(format!(
+                        "the breakpoints are here: {}..{}",
+                        y_span.start, y_span.end
+                    )));
+                }
+                return Ok(rows);
+            }
+            let (row, span) = self.number_list("row")?;
+            if row.len() != n_x {
+                return Err(Diagnostic::error(format!(
+                    "row {} of table `{table}` has {} values for {n_x} breakpoints",
+                    rows.len() + 1,
+                    row.len()
+                ))
+                .at(span)
+                .label(format!("expected {n_x} values")));
+            }
+            rows.push(row);
+            if self.eat(|t| *t == Tok::Comma).is_none()
+                && self.peek().is_none_or(|t| t.tok != Tok::RBracket)
+            {
+                return Err(Diagnostic::error(format!(
+                    "expected `,` or `]` between the rows, found {}",
+                    self.found()
+                ))
+                .at(self.here())
+                .label("expected `,` or `]`"));
+            }
         }
-        self.decl(DeclKind::Table { name, arg, x, y })
     }
 
     fn model(&mut self) -> Result<Stmt, Diagnostic> {

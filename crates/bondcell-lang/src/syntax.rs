@@ -188,16 +188,19 @@ pub enum DeclKind {
         /// group to each of the next (one side of each arrow is single).
         groups: Vec<Vec<Ident>>,
     },
-    /// `table name(x) = [x…] -> [y…]`
+    /// `table name(x) = [x…] -> [y…]`, or 2-D
+    /// `table name(x, y) = [x…], [y…] -> [[z…], …]`
     Table {
         /// Name.
         name: Ident,
-        /// The name of the argument (documentation).
+        /// The name of the (first) argument (documentation).
         arg: Option<Ident>,
         /// Breakpoints.
         x: Vec<Number>,
-        /// Values.
+        /// Values, or for a 2-D table the second argument's breakpoints.
         y: Vec<Number>,
+        /// 2-D only: one row per breakpoint of `y`, one value per `x`.
+        rows: Option<Vec<Vec<Number>>>,
     },
     /// `port name = element` (inside a model).
     Port {

@@ -323,3 +323,44 @@ bond E -> Rl
     let e = errors("input u\nsignal y = integ(u, u)\nSe E = 1\nR Rl = 1\nbond E -> Rl\n");
     assert!(e.contains("parameters only"), "{e}");
 }
+
+#[test]
+fn two_dimensional_tables_read_rows_per_second_breakpoint() {
+    let text = "\
+input w [rad/s]
+input u
+table map(w, u) = [0, 100, 300], [0, 1] -> [[0, 10, 5], [20, 100, 60]]
+signal T = map(w, u) [N*m]
+MSe ICE = T
+R load = 1
+bond ICE -> load
+";
+    let m = ok(text);
+    let g = &m.graph;
+    let (_, sig) = g.signals().find(|(_, s)| s.name == "T").unwrap();
+    let bondcell_graph::SignalSource::Expr(e) = sig.source else {
+        panic!()
+    };
+    let mut v = vec![0.0; g.pool().symbol_count()];
+    let w = g.pool().find_symbol("w").unwrap();
+    let u = g.pool().find_symbol("u").unwrap();
+    // Halfway on both axes of the cell [100, 300] × [0, 1].
+    v[w.index()] = 200.0;
+    v[u.index()] = 0.5;
+    let mid = 0.5 * (0.5 * (10.0 + 5.0) + 0.5 * (100.0 + 60.0));
+    assert!((g.pool().eval(e, &v) - mid).abs() < 1e-12);
+    // Held beyond the edges.
+    v[w.index()] = 500.0;
+    v[u.index()] = 2.0;
+    assert_eq!(g.pool().eval(e, &v), 60.0);
+
+    let bad = errors("table m(a, b) = [0, 1], [0, 1, 2] -> [[0, 1], [1, 2]]\n");
+    assert!(
+        bad.contains("3 breakpoints in its second argument but 2 rows"),
+        "{bad}"
+    );
+    let bad = errors("table m(a, b) = [0, 1], [0, 1] -> [[0, 1], [1, 2, 3]]\n");
+    assert!(bad.contains("row 2 of table `m` has 3 values"), "{bad}");
+    let bad = errors("input w\nsignal s = m(w)\ntable m(a, b) = [0, 1], [0, 1] -> [[0, 1], [1, 2]]\nSe E = 1\nR Rl = 1\nbond E -> Rl\n");
+    assert!(bad.contains("2") && bad.contains("argument"), "{bad}");
+}
