@@ -171,6 +171,42 @@ fn continuous_signal_blocks_simulate_and_linearise_from_model_files() {
 }
 
 #[test]
+fn a_sampled_controller_in_a_model_file_is_stable_only_below_its_critical_period() {
+    // sampled_cruise.bg: the spectral radius of the exact recursion
+    // crosses 1 at Ts = 4.25 s (computed in closed form below).
+    let (m, b, kp, ki) = (1000.0f64, 50.0, 800.0, 200.0);
+    let radius = |ts: f64| {
+        let a = (-b * ts / m).exp();
+        let g = (1.0 - a) / b;
+        let (p, q, r, s) = (a - g * kp, g * ki, -ts, 1.0);
+        let (tr, det) = (p + s, p * s - q * r);
+        let disc = tr * tr - 4.0 * det;
+        if disc < 0.0 {
+            det.sqrt()
+        } else {
+            ((tr.abs() + disc.sqrt()) / 2.0).abs()
+        }
+    };
+    assert!(radius(4.0) < 1.0 && radius(4.5) > 1.0);
+    let final_error = |ts: &str| {
+        let j = json(&[
+            "simulate",
+            "models/reference/sampled_cruise.bg",
+            "--t-end",
+            "400",
+            "--input",
+            "r=1",
+            "--set",
+            &format!("Ts={ts}"),
+            "--json",
+        ]);
+        (j["final"]["v"].as_f64().unwrap() - 1.0).abs()
+    };
+    assert!(final_error("4") < 1e-3, "Ts = 4 s settles");
+    assert!(final_error("4.5") > 1.0, "Ts = 4.5 s diverges");
+}
+
+#[test]
 fn simulate_writes_csv_and_json_with_the_analytic_answer() {
     let dir = std::env::temp_dir().join(format!("bondcell-sim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -142,7 +142,8 @@ fn fmpy_validates_and_simulates_the_reference_and_road_models_like_bondcell_simu
         std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("models/reference"))
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .filter(|n| n.ends_with(".bg"))
+            // Sampled signals are not exported (refused by their own test).
+            .filter(|n| n.ends_with(".bg") && n != "sampled_cruise.bg")
             .collect();
     files.sort();
     assert!(files.len() >= 7, "{files:?}");

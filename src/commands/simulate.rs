@@ -63,7 +63,9 @@ pub fn run(o: &Options) -> Outcome {
         v.extend(
             sys.signals
                 .iter()
-                .map(|(s, _)| sys.pool().symbol_name(*s).to_string()),
+                .map(|(s, _)| s)
+                .chain(sys.sampled.iter().map(|x| &x.symbol))
+                .map(|s| sys.pool().symbol_name(*s).to_string()),
         );
         v
     };

@@ -42,9 +42,13 @@ fn sensed(g: &BondGraph) -> Vec<Vec<usize>> {
                         }
                     }
                 }
-                // An integral is a state: what its rate reads does not
-                // reach an element's output within an instant.
-                SignalSource::State(_) | SignalSource::Input | SignalSource::Integral { .. } => {}
+                // An integral is a state and a sampled signal is held:
+                // what they read does not reach an element's output
+                // within an instant.
+                SignalSource::State(_)
+                | SignalSource::Input
+                | SignalSource::Integral { .. }
+                | SignalSource::Sampled { .. } => {}
             }
         }
     }

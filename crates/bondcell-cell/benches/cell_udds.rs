@@ -3,6 +3,19 @@
 //! hand-written loop of the same equations and the same controller code in
 //! the same process. Target: ≥ 10 000× real time.
 //!
+//! The loop is a competent hand-writer's: fixed-size arrays, everything
+//! inlined, no allocation, and the same `tanh` as the compiled model
+//! ([`bondcell_sim::math::tanh`], the interpreter's and the native code's
+//! instead of libm's). The model hoists nothing out of the stages, so
+//! neither does the loop. Beyond the loop the model run locates state
+//! events, records a trace at 1 Hz and logs every decision and every cell
+//! command (1.4 million of them).
+//!
+//! Model and loop run in turns (best of 3 each). A last line times the
+//! loop's RK4 alone, the controllers' commands recorded and replayed: the
+//! cost of the right-hand sides, the floor of any run of these equations
+//! at one RK4 step per millisecond.
+//!
 //! Run with `cargo bench -p bondcell-cell --bench cell_udds`.
 
 use std::hint::black_box;
@@ -11,6 +24,7 @@ use std::time::Instant;
 use bondcell_cell::{road_target, CellModel, CellOptions, CellSpec};
 use bondcell_cellctl::{CellController, CellMachine, Config, Loss, Measurement, TorqueSource};
 use bondcell_cycles::{DriveCycle, StandardCycle};
+use bondcell_sim::math::tanh;
 use bondcell_sim::{Controller, Method};
 use bondcell_vehicle::{HevController, RunOptions, Vehicle, BRAKE_FADE_SPEED};
 
@@ -29,7 +43,7 @@ fn rates(v: &Vehicle, c: &CellSpec, x: &[f64; N], u: &[f64; 5], dx: &mut [f64; N
         0.0
     };
     let t_em = u[1].max(-v.motor.max_generating).min(v.motor.max_motoring);
-    let t_brake = u[2].max(0.0).min(v.max_brake_torque) * (w / BRAKE_FADE_SPEED).tanh();
+    let t_brake = u[2].max(0.0).min(v.max_brake_torque) * tanh(w / BRAKE_FADE_SPEED);
     let shaft = (t_ice + t_em) * ratio - t_brake;
     dx[0] = shaft - c.loss * w - u[4];
     let b = &v.battery;
@@ -64,7 +78,7 @@ fn shaft_torque(v: &Vehicle, x: &[f64; N], c: &CellSpec, u: &[f64; 5]) -> f64 {
         0.0
     };
     let t_em = u[1].max(-v.motor.max_generating).min(v.motor.max_motoring);
-    (t_ice + t_em) * ratio - u[2].max(0.0).min(v.max_brake_torque) * (w / BRAKE_FADE_SPEED).tanh()
+    (t_ice + t_em) * ratio - u[2].max(0.0).min(v.max_brake_torque) * tanh(w / BRAKE_FADE_SPEED)
 }
 
 fn interp(x: &[f64], y: &[f64], v: f64) -> f64 {
@@ -79,12 +93,38 @@ fn interp(x: &[f64], y: &[f64], v: f64) -> f64 {
     y[y.len() - 1]
 }
 
+/// One classic RK4 step with the inputs held.
+#[inline(always)]
+fn rk4_step(v: &Vehicle, c: &CellSpec, x: &mut [f64; N], u: &[f64; 5], h: f64) {
+    let (mut k1, mut k2, mut k3, mut k4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
+    rates(v, c, x, u, &mut k1);
+    let mut tmp = [0.0; N];
+    for i in 0..N {
+        tmp[i] = x[i] + 0.5 * h * k1[i];
+    }
+    rates(v, c, &tmp, u, &mut k2);
+    for i in 0..N {
+        tmp[i] = x[i] + 0.5 * h * k2[i];
+    }
+    rates(v, c, &tmp, u, &mut k3);
+    for i in 0..N {
+        tmp[i] = x[i] + h * k3[i];
+    }
+    rates(v, c, &tmp, u, &mut k4);
+    for i in 0..N {
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+}
+
+/// The hand-written run: the final state, and each step's inputs into
+/// `record` if given.
 fn by_hand(
     v: &Vehicle,
     c: &CellSpec,
     model: &CellModel,
     cycle: &DriveCycle,
     options: &CellOptions,
+    mut record: Option<&mut Vec<[f64; 5]>>,
 ) -> [f64; N] {
     let h = options.cell_period;
     let mut ecu =
@@ -107,7 +147,6 @@ fn by_hand(
     let mut u = [0.0, 0.0, 0.0, v.gears[0], 0.0];
     let mut y = vec![0.0; model.plant().output_names().len()];
     let steps = (cycle.duration_s() / h).round() as usize;
-    let (mut k1, mut k2, mut k3, mut k4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
     for k in 0..steps {
         let t = k as f64 * h;
         let w = x[0] / c.inertia;
@@ -115,9 +154,10 @@ fn by_hand(
             y[0] = w * v.wheel_radius;
             y[1] = w * u[3] * v.final_drive;
             y[2] = x[1] / v.battery.capacity_c();
-            let mut uu = vec![u[0], u[1], u[2], u[3], u[4]];
-            ecu.update(t, &y, &mut uu);
-            u[..4].copy_from_slice(&uu[..4]);
+            // The ECU drives the first four inputs, the cell the fifth.
+            let cell_torque = u[4];
+            ecu.update(t, &y, &mut u);
+            u[4] = cell_torque;
         }
         let cmd = cell.step(&Measurement {
             speed: w,
@@ -125,35 +165,28 @@ fn by_hand(
             applied_torque: u[4],
         });
         u[4] = cmd.torque;
-        rates(v, c, &x, &u, &mut k1);
-        let mut tmp = [0.0; N];
-        for i in 0..N {
-            tmp[i] = x[i] + 0.5 * h * k1[i];
+        if let Some(r) = record.as_deref_mut() {
+            r.push(u);
         }
-        rates(v, c, &tmp, &u, &mut k2);
-        for i in 0..N {
-            tmp[i] = x[i] + 0.5 * h * k2[i];
-        }
-        rates(v, c, &tmp, &u, &mut k3);
-        for i in 0..N {
-            tmp[i] = x[i] + h * k3[i];
-        }
-        rates(v, c, &tmp, &u, &mut k4);
-        for i in 0..N {
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
+        rk4_step(v, c, &mut x, &u, h);
     }
     x
 }
 
-fn best_ms(mut f: impl FnMut()) -> f64 {
-    (0..3)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64() * 1e3
-        })
-        .fold(f64::INFINITY, f64::min)
+/// The hand-written RK4 alone, with recorded inputs: no controllers.
+fn replay(v: &Vehicle, c: &CellSpec, inputs: &[[f64; 5]], h: f64) -> [f64; N] {
+    let mut x = [0.0; N];
+    x[1] = v.battery.initial_soc * v.battery.capacity_c();
+    for u in inputs {
+        rk4_step(v, c, &mut x, u, h);
+    }
+    x
+}
+
+fn best_ms(f: impl FnOnce()) -> f64 {
+    let s = Instant::now();
+    f();
+    s.elapsed().as_secs_f64() * 1e3
 }
 
 fn main() {
@@ -174,7 +207,7 @@ fn main() {
         println!("(native code unavailable, interpreter used: {e})");
     }
     let run = native.run(&cycle, &options).expect("runs");
-    let hand = by_hand(&v, &c, &native, &cycle, &options);
+    let hand = by_hand(&v, &c, &native, &cycle, &options, None);
     let last = run.trace.rows.last().expect("rows");
     for (i, name) in [
         "Jcell.p",
@@ -201,17 +234,27 @@ fn main() {
             "{name}: model {a} vs by hand {b}"
         );
     }
+    let mut inputs = Vec::new();
+    by_hand(&v, &c, &native, &cycle, &options, Some(&mut inputs));
+    let h = options.cell_period;
+    assert_eq!(replay(&v, &c, &inputs, h), hand, "the replay is the loop");
     if std::env::args().any(|a| a == "--test") {
         return;
     }
-    let model_ms = best_ms(|| {
-        black_box(native.run(&cycle, &options).expect("runs"));
-    });
-    let hand_ms = best_ms(|| {
-        black_box(by_hand(&v, &c, &native, &cycle, &options));
-    });
+    let (mut model_ms, mut hand_ms, mut replay_ms) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    for _ in 0..3 {
+        model_ms = model_ms.min(best_ms(|| {
+            black_box(native.run(&cycle, &options).expect("runs"));
+        }));
+        hand_ms = hand_ms.min(best_ms(|| {
+            black_box(by_hand(&v, &c, &native, &cycle, &options, None));
+        }));
+        replay_ms = replay_ms.min(best_ms(|| {
+            black_box(replay(&v, &c, black_box(&inputs), h));
+        }));
+    }
     let sim_s = cycle.duration_s();
-    println!("UDDS ({sim_s} s) on the test cell: ECU 10 Hz, cell controller 1 kHz, RK4 one step per cell sample, best of 3:");
+    println!("UDDS ({sim_s} s) on the test cell: ECU 10 Hz, cell controller 1 kHz, RK4 one step per cell sample, best of 3 in turns:");
     println!(
         "  model (native):   {model_ms:8.1} ms = {:7.0}× real time",
         sim_s / model_ms * 1e3
@@ -223,5 +266,10 @@ fn main() {
     println!(
         "  ratio model / hand-written: {:.2}; target ≥ 10 000× real time",
         model_ms / hand_ms
+    );
+    println!(
+        "  the loop's RK4 alone, inputs replayed (no controllers): {replay_ms:8.1} ms = {:7.0}× real time ({:.1} ns per right-hand side)",
+        sim_s / replay_ms * 1e3,
+        replay_ms * 1e6 / (4.0 * inputs.len() as f64)
     );
 }

@@ -25,6 +25,10 @@ pub const CELL_METERS: [(&str, &str); 5] = [
     ("E_cell_loss", "Rcell.e*Rcell.f"),
 ];
 
+/// Plant outputs the cell controller reads: shaft speed, encoder angle,
+/// shaft torque.
+const CELL_MEASURED: [&str; 3] = ["shaft.f", "angle.q", "shaft.e"];
+
 /// Why a cell run failed.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -206,6 +210,8 @@ struct CellLoop {
     angle: usize,
     torque: usize,
     command: usize,
+    /// The outputs read: speed, angle, torque.
+    reads: [usize; 3],
     sensor: SpeedSensor,
     last_count: Option<i64>,
     noise: u64,
@@ -239,6 +245,10 @@ impl CellLoop {
 impl Controller for CellLoop {
     fn period(&self) -> f64 {
         self.period
+    }
+
+    fn reads(&self) -> Option<&[usize]> {
+        Some(&self.reads)
     }
 
     fn update(&mut self, t: f64, y: &[f64], u: &mut [f64]) {
@@ -285,7 +295,12 @@ impl CellModel {
         let mut outputs: Vec<&str> = MEASURED.to_vec();
         outputs.extend(["shaft.f", "machine.e", "angle.q"]);
         outputs.extend(LOGGED);
-        let mut builder = Plant::builder(&sys).outputs(&outputs).backend(backend);
+        // What the ECU and the cell controller read at their samples.
+        let mut builder = Plant::builder(&sys)
+            .outputs(&outputs)
+            .sampled_outputs(&MEASURED)
+            .sampled_outputs(&CELL_MEASURED)
+            .backend(backend);
         for (state, power) in CELL_METERS {
             builder = builder.integrate(state, power);
         }
@@ -348,10 +363,19 @@ impl CellModel {
             angle,
             torque,
             command,
+            reads: [speed, angle, torque],
             sensor: options.sensor,
             last_count: None,
             noise: 0x2545_f491_4f6c_dd1d,
-            log: Vec::new(),
+            // One command per sample: reserved, the log never reallocates.
+            log: Vec::with_capacity({
+                let n = (cycle.duration_s() / options.cell_period).ceil() + 2.0;
+                if n < 1e8 {
+                    n as usize
+                } else {
+                    0
+                }
+            }),
         };
         let mut ecu = HevController::new(
             vehicle,
@@ -379,7 +403,7 @@ impl CellModel {
         )?;
         Ok(CellOnly {
             trace,
-            decisions: ecu.log().to_vec(),
+            decisions: ecu.take_log(),
             cell_commands: cell_loop.log,
         })
     }

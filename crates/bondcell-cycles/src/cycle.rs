@@ -17,6 +17,19 @@ pub const IDLE_SPEED_MPS: f64 = 0.01;
 /// sample in [`DriveCycle::concat`].
 pub const ENDPOINT_TOLERANCE: f64 = 1e-9;
 
+/// Where the last look-up in a [`DriveCycle`] landed, to start the next
+/// one there ([`DriveCycle::speed_at_cursor`],
+/// [`DriveCycle::grade_at_cursor`]). Only a hint: any cursor gives the
+/// right answer for any time and any cycle, the one of the previous nearby
+/// look-up gives it fastest. Keep one per sequence of look-ups (a cursor
+/// moved back and forth between distant times falls back to binary
+/// searches).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CycleCursor {
+    /// Number of samples at or before the last time looked up.
+    after: usize,
+}
+
 /// A drive cycle: the target vehicle speed (and road grade) over time.
 ///
 /// The samples are `(time_s[i], speed_mps[i], grade[i])`; between samples the
@@ -197,7 +210,41 @@ impl DriveCycle {
     fn segment(&self, t: f64) -> Option<usize> {
         // Number of samples at or before t.
         let after = self.time_s.partition_point(|&ti| ti <= t);
+        self.segment_of(after)
+    }
+
+    /// The segment from the number of samples at or before the time.
+    fn segment_of(&self, after: usize) -> Option<usize> {
         (after >= 1 && after < self.time_s.len()).then(|| after - 1)
+    }
+
+    /// [`segment`](Self::segment) from the cursor's position: a few steps
+    /// either way, else a binary search; the cursor moves to `t`.
+    fn segment_near(&self, t: f64, cursor: &mut CycleCursor) -> Option<usize> {
+        /// Steps walked before falling back to the binary search.
+        const WALK: usize = 4;
+        let times = &self.time_s;
+        let n = times.len();
+        // The number of samples at or before t: `after` with
+        // times[after - 1] <= t < times[after] (the ends open).
+        let mut after = cursor.after.min(n);
+        let mut walked = 0;
+        loop {
+            if after < n && times[after] <= t {
+                after += 1;
+            } else if after > 0 && times[after - 1] > t {
+                after -= 1;
+            } else {
+                break;
+            }
+            walked += 1;
+            if walked > WALK {
+                after = times.partition_point(|&ti| ti <= t);
+                break;
+            }
+        }
+        cursor.after = after;
+        self.segment_of(after)
     }
 
     fn interpolate(&self, values: &[f64], i: usize, t: f64) -> f64 {
@@ -216,7 +263,32 @@ impl DriveCycle {
         if t_s.is_nan() {
             return f64::NAN;
         }
-        match self.segment(t_s) {
+        self.speed_in(self.segment(t_s), t_s)
+    }
+
+    /// [`speed_at`](Self::speed_at), the same value bit for bit, searching
+    /// from where `cursor` was left: amortised O(1) for times that advance
+    /// by about a sample or less per call (a controller following the
+    /// cycle), a binary search otherwise.
+    ///
+    /// ```
+    /// use bondcell_cycles::{CycleCursor, StandardCycle};
+    /// let udds = StandardCycle::Udds.load();
+    /// let mut cursor = CycleCursor::default();
+    /// for k in 0..13_690 {
+    ///     let t = k as f64 * 0.1;
+    ///     assert_eq!(udds.speed_at_cursor(t, &mut cursor), udds.speed_at(t));
+    /// }
+    /// ```
+    pub fn speed_at_cursor(&self, t_s: f64, cursor: &mut CycleCursor) -> f64 {
+        if t_s.is_nan() {
+            return f64::NAN;
+        }
+        self.speed_in(self.segment_near(t_s, cursor), t_s)
+    }
+
+    fn speed_in(&self, segment: Option<usize>, t_s: f64) -> f64 {
+        match segment {
             Some(i) => self.interpolate(&self.speed_mps, i, t_s),
             None if t_s < self.start_s() => self.speed_mps[0],
             None if t_s == self.end_s() => self.speed_mps[self.speed_mps.len() - 1],
@@ -230,7 +302,20 @@ impl DriveCycle {
         if t_s.is_nan() {
             return f64::NAN;
         }
-        match self.segment(t_s) {
+        self.grade_in(self.segment(t_s), t_s)
+    }
+
+    /// [`grade_at`](Self::grade_at) searching from `cursor`, as
+    /// [`speed_at_cursor`](Self::speed_at_cursor).
+    pub fn grade_at_cursor(&self, t_s: f64, cursor: &mut CycleCursor) -> f64 {
+        if t_s.is_nan() {
+            return f64::NAN;
+        }
+        self.grade_in(self.segment_near(t_s, cursor), t_s)
+    }
+
+    fn grade_in(&self, segment: Option<usize>, t_s: f64) -> f64 {
+        match segment {
             Some(i) => self.interpolate(&self.grade, i, t_s),
             None if t_s < self.start_s() => self.grade[0],
             None => self.grade[self.grade.len() - 1],
@@ -482,5 +567,40 @@ impl fmt::Display for CycleStats {
             self.avg_speed_kmh,
             100.0 * self.idle_fraction
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cursor_look_ups_are_the_binary_searches_bit_for_bit() {
+        // Uneven samples, looked up forwards, backwards, by jumps, at the
+        // sample times themselves and outside the cycle.
+        let time_s: Vec<f64> = (0..60)
+            .map(|k| f64::from(k) * 0.7 + f64::from(k % 3) * 0.1)
+            .collect();
+        let speed_mps: Vec<f64> = (0..60).map(|k| f64::from((k * 7) % 11)).collect();
+        let grade: Vec<f64> = (0..60).map(|k| f64::from(k % 5) * 0.01 - 0.02).collect();
+        let c = DriveCycle::new("test", time_s.clone(), speed_mps, grade).unwrap();
+        let mut times: Vec<f64> = (-20..500).map(|k| f64::from(k) * 0.093).collect();
+        times.extend(times.clone().iter().rev());
+        times.extend([41.0, 0.5, 1e9, -1e9, f64::INFINITY, f64::NEG_INFINITY, 3.0]);
+        times.extend(&time_s);
+        times.extend(time_s.iter().rev());
+        let mut cursor = CycleCursor::default();
+        let mut other = CycleCursor::default();
+        for &t in &times {
+            let (a, b) = (c.speed_at_cursor(t, &mut cursor), c.speed_at(t));
+            assert_eq!(a.to_bits(), b.to_bits(), "speed at {t}");
+            let (a, b) = (c.grade_at_cursor(t, &mut other), c.grade_at(t));
+            assert_eq!(a.to_bits(), b.to_bits(), "grade at {t}");
+        }
+        assert!(c.speed_at_cursor(f64::NAN, &mut cursor).is_nan());
+        assert!(c.grade_at_cursor(f64::NAN, &mut cursor).is_nan());
+        // A cursor from a longer cycle still gives the right answer.
+        let mut far = CycleCursor { after: 10_000 };
+        assert_eq!(c.speed_at_cursor(2.0, &mut far), c.speed_at(2.0));
     }
 }

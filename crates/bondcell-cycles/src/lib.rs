@@ -56,7 +56,7 @@ pub mod quality;
 mod units;
 
 pub use builtin::{StandardCycle, FTP75_COLD_START_END_S, WLTC_PHASE_BOUNDS_S};
-pub use cycle::{CycleStats, DriveCycle, ENDPOINT_TOLERANCE, IDLE_SPEED_MPS};
+pub use cycle::{CycleCursor, CycleStats, DriveCycle, ENDPOINT_TOLERANCE, IDLE_SPEED_MPS};
 pub use error::{CycleError, ImportError, ModalError, ParseCycleError};
 pub use import::{Column, CycleImport, Separator, DEFAULT_MAX_GAP_S};
 pub use modal::Mode;

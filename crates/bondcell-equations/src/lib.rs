@@ -46,7 +46,7 @@ pub use error::EquationError;
 pub use evaluate::{EvalError, Snapshot};
 pub use relations::{State, StateOrigin};
 pub use solve::{ImplicitBlock, SolvedLoop};
-pub use system::{Detail, EquationSystem, MergedStorage};
+pub use system::{Detail, EquationSystem, MergedStorage, SampledSignal};
 
 /// Assign causality and derive the state equations of `graph`.
 pub fn derive(graph: &BondGraph) -> Result<EquationSystem, EquationError> {
@@ -93,15 +93,31 @@ pub fn derive_with(
         // Inputs are given and integrals are states: neither is a function.
         .filter(|(_, s)| {
             !rel.inputs.contains(&s.symbol)
-                && !matches!(s.source, bondcell_graph::SignalSource::Integral { .. })
+                && !matches!(
+                    s.source,
+                    bondcell_graph::SignalSource::Integral { .. }
+                        | bondcell_graph::SignalSource::Sampled { .. }
+                )
         })
         .map(|(_, s)| (s.symbol, get(s.symbol, &res, &mut pool)))
         .collect();
     let merged = merged_storage(graph, &mut pool, &rel, &res);
+    let sampled = rel
+        .sampled
+        .iter()
+        .map(|x| SampledSignal {
+            signal: x.signal,
+            symbol: x.symbol,
+            value: get(x.next, &res, &mut pool),
+            period: x.period,
+            start: x.start,
+        })
+        .collect();
     Ok(EquationSystem {
         states: rel.states.clone(),
         rates,
         inputs: rel.inputs.clone(),
+        sampled,
         parameters: graph
             .parameters()
             .iter()

@@ -53,10 +53,21 @@ pub(crate) struct Dependent {
     pub rate: Symbol,
 }
 
+/// A sampled signal before resolution: its value is defined under the
+/// placeholder `next`.
+pub(crate) struct Sampling {
+    pub signal: SignalId,
+    pub symbol: Symbol,
+    pub next: Symbol,
+    pub period: ExprId,
+    pub start: ExprId,
+}
+
 pub(crate) struct Relations {
     /// `symbol := expression`, one per unknown.
     pub defs: Vec<(Symbol, ExprId)>,
     pub states: Vec<State>,
+    pub sampled: Vec<Sampling>,
     pub dependents: Vec<Dependent>,
     pub inputs: Vec<Symbol>,
 }
@@ -78,6 +89,7 @@ pub(crate) fn derive(
     let mut r = Relations {
         defs: Vec::with_capacity(2 * g.bond_count()),
         states: Vec::new(),
+        sampled: Vec::new(),
         dependents: Vec::new(),
         inputs: Vec::new(),
     };
@@ -211,6 +223,25 @@ pub(crate) fn derive(
                     start,
                 });
                 r.defs.push((rate_symbol, rate));
+                continue;
+            }
+            SignalSource::Sampled {
+                value,
+                period,
+                start,
+            } => {
+                let next = pool.symbol(
+                    &format!("next({})", pool.symbol_name(s.symbol)),
+                    SymbolKind::Variable,
+                );
+                r.defs.push((next, value));
+                r.sampled.push(Sampling {
+                    signal: id,
+                    symbol: s.symbol,
+                    next,
+                    period,
+                    start,
+                });
                 continue;
             }
             SignalSource::Input => {

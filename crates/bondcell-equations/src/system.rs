@@ -2,7 +2,7 @@
 //! solved and unsolved loops, merged storage.
 
 use bondcell_expr::{ExprId, ExprPool, Notation, Symbol};
-use bondcell_graph::{BondId, ElementId};
+use bondcell_graph::{BondId, ElementId, SignalId};
 
 use crate::relations::State;
 use crate::solve::{ImplicitBlock, SolvedLoop};
@@ -19,6 +19,23 @@ pub struct MergedStorage {
     /// inertia (or compliance) each state now carries:
     /// `I_x + Σ I_d·(∂f_d/∂f_x)²` (resp. `C_x + Σ C_d·(∂e_d/∂e_x)²`).
     pub into: Vec<(ElementId, String, ExprId)>,
+}
+
+/// A signal sampled every `period` seconds from t = 0 and held in between:
+/// to the continuous equations an input, set by the simulator at each
+/// sample to `value` (evaluated on the state just before it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampledSignal {
+    /// The signal.
+    pub signal: SignalId,
+    /// Its symbol (the held value).
+    pub symbol: Symbol,
+    /// What each sample takes, in states, inputs, held values and time.
+    pub value: ExprId,
+    /// Sampling period (s), an expression of parameters.
+    pub period: ExprId,
+    /// The held value before the first sample, an expression of parameters.
+    pub start: ExprId,
 }
 
 /// How much of the system to print.
@@ -45,6 +62,9 @@ pub struct EquationSystem {
     pub rates: Vec<ExprId>,
     /// External inputs (signals given at run time).
     pub inputs: Vec<Symbol>,
+    /// Sampled-and-held signals, in declaration order (the order in which
+    /// signals due at one instant are sampled: each sees those before it).
+    pub sampled: Vec<SampledSignal>,
     /// Parameters and their definitions, in dependency order.
     pub parameters: Vec<(Symbol, ExprId)>,
     /// Effort of each bond, by bond index.
@@ -134,6 +154,23 @@ impl EquationSystem {
                         out.push_str(&format!("{bname}.{var} = {}\n", show(e)));
                     }
                 }
+            }
+        }
+        for x in &self.sampled {
+            if latex {
+                out.push_str(&format!(
+                    "{} &\\leftarrow {} \\quad \\text{{every }} {} \\text{{ s}} \\\\\n",
+                    name(x.symbol),
+                    show(x.value),
+                    show(x.period)
+                ));
+            } else {
+                out.push_str(&format!(
+                    "{} <- {}   (sampled every {} s, held)\n",
+                    name(x.symbol),
+                    show(x.value),
+                    show(x.period)
+                ));
             }
         }
         for block in &self.implicit {

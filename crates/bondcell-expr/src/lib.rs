@@ -28,6 +28,7 @@
 #![deny(missing_docs)]
 
 mod calculus;
+pub mod elementary;
 mod error;
 mod eval;
 mod hash;

@@ -668,11 +668,12 @@ impl ExprPool {
                 let m = self.max(x, lo);
                 Ok(self.min(m, hi))
             }
-            // Integration makes a state, which only a signal can be.
-            "integ" => Err(ExprError::NotAllowed {
+            // Integration makes a state and sampling a held value, which
+            // only a signal can be.
+            "integ" | "sample" => Err(ExprError::NotAllowed {
                 span,
                 name: name.to_string(),
-                reason: "`integ(rate, start)` must be the whole definition of a signal: declare `signal y = integ(...)` and use `y`".into(),
+                reason: format!("`{name}(…)` must be the whole definition of a signal: declare `signal y = {name}(...)` and use `y`"),
             }),
             _ => match (scope.table(name), scope.map(name)) {
                 (Some(t), _) => {

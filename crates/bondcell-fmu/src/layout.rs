@@ -158,6 +158,12 @@ impl Layout {
 
     /// Lay out an equation system derived from `model`.
     pub fn from_system(model: &Model, sys: &EquationSystem) -> Result<Layout, ExportError> {
+        if let Some(x) = sys.sampled.first() {
+            return Err(ExportError::Model(format!(
+                "signal `{}` is sampled (`sample(…)`): sampled signals need time events, which this FMI 2.0 export does not generate yet; export the continuous part and run the sampled controller in the importer, or use `bondcell simulate`",
+                sys.pool().symbol_name(x.symbol)
+            )));
+        }
         let mut pool = sys.pool().clone();
         let name = |pool: &ExprPool, s: Symbol| pool.symbol_name(s).to_string();
 

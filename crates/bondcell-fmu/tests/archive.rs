@@ -139,6 +139,12 @@ fn models_that_check_refuses_are_refused_with_the_reason() {
         ),
         other => panic!("{other:?}"),
     }
+    // Sampled signals need time events, which the export does not make.
+    let model = common::load("models/reference/sampled_cruise.bg");
+    match bondcell_fmu::generate(&model, &bondcell_fmu::Options::new("sc", Kind::Both)) {
+        Err(ExportError::Model(m)) => assert!(m.contains("`e_k` is sampled"), "{m}"),
+        other => panic!("{:?}", other.map(|_| ())),
+    }
     // A model identifier that is not a C identifier.
     let model = common::load("models/reference/dc_motor.bg");
     let mut o = bondcell_fmu::Options::new("dc", Kind::Both);

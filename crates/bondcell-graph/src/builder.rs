@@ -65,10 +65,15 @@ pub enum SignalText {
     State(String),
     /// A value from outside, given at run time.
     Input,
-    /// A function of other signals, parameters and time; written
-    /// `integ(rate, start)` (or `integ(rate)`, from zero) it is the time
-    /// integral of `rate`: a continuous state of the signal part, such as a
-    /// filter's output or a PI controller's integral.
+    /// A function of other signals, parameters and time. Two forms, as
+    /// the whole definition, make it more than a function:
+    /// - `integ(rate, start)` (or `integ(rate)`, from zero) is the time
+    ///   integral of `rate`: a continuous state of the signal part, such as
+    ///   a filter's output or a PI controller's integral;
+    /// - `sample(value, period, start)` is `value` sampled every `period`
+    ///   seconds from t = 0 and held in between (zero-order hold), `start`
+    ///   (default 0) before the first sample. `value` may read the signal
+    ///   itself, its held value: hysteresis and state machines.
     Expr(String),
 }
 
@@ -81,26 +86,66 @@ impl SignalText {
     pub fn integral(rate: &str, start: &str) -> SignalText {
         SignalText::Expr(format!("integ({rate}, {start})"))
     }
+
+    /// The signal `sample(value, period, start)`: `value` sampled every
+    /// `period` seconds and held.
+    pub fn sampled(value: &str, period: &str, start: &str) -> SignalText {
+        SignalText::Expr(format!("sample({value}, {period}, {start})"))
+    }
 }
 
 /// Name of the signal form that integrates: `integ(rate, start)`.
 pub const INTEGRAL: &str = "integ";
 
-/// The rate and start of `integ(rate[, start])`, when that is the whole
-/// definition.
-fn integral_parts(ast: &Ast) -> Option<(&Ast, Option<&Ast>)> {
+/// Name of the signal form that samples and holds:
+/// `sample(value, period, start)`.
+pub const SAMPLE: &str = "sample";
+
+/// What a signal's definition is, by its outermost call.
+enum Form<'a> {
+    /// An expression of other signals.
+    Plain,
+    /// `integ(rate[, start])`.
+    Integral {
+        rate: &'a Ast,
+        start: Option<&'a Ast>,
+    },
+    /// `sample(value, period[, start])`.
+    Sampled {
+        value: &'a Ast,
+        period: &'a Ast,
+        start: Option<&'a Ast>,
+    },
+}
+
+fn form(ast: &Ast) -> Form<'_> {
     match &ast.kind {
         AstKind::Call { name, args, .. } if name == INTEGRAL && (1..=2).contains(&args.len()) => {
-            Some((&args[0], args.get(1)))
+            Form::Integral {
+                rate: &args[0],
+                start: args.get(1),
+            }
         }
-        _ => None,
+        AstKind::Call { name, args, .. } if name == SAMPLE && (2..=3).contains(&args.len()) => {
+            Form::Sampled {
+                value: &args[0],
+                period: &args[1],
+                start: args.get(2),
+            }
+        }
+        _ => Form::Plain,
     }
 }
 
-/// Whether signal text is an integral, by its syntax alone (unparsable
-/// text is not, and is reported where it is lowered).
-fn is_integral(text: &str) -> bool {
-    parse(text).is_ok_and(|ast| integral_parts(&ast).is_some())
+/// The kind of a signal's symbol, by its syntax alone (unparsable text is
+/// reported where it is lowered): an integral is a state, a sampled signal
+/// is held like an input between its samples.
+fn symbol_kind(text: &str) -> SymbolKind {
+    match parse(text).as_ref().map(form) {
+        Ok(Form::Integral { .. }) => SymbolKind::State,
+        Ok(Form::Sampled { .. }) => SymbolKind::Input,
+        _ => SymbolKind::Variable,
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -466,7 +511,7 @@ impl<'a> Resolver<'a> {
             if declare(&mut self.errors, "signal", &s.name, s.origin) {
                 let kind = match &s.source {
                     SignalText::Input => SymbolKind::Input,
-                    SignalText::Expr(text) if is_integral(text) => SymbolKind::State,
+                    SignalText::Expr(text) => symbol_kind(text),
                     _ => SymbolKind::Variable,
                 };
                 let sym = self.pool.symbol(&s.name, kind);
@@ -832,8 +877,9 @@ impl<'a> Resolver<'a> {
             match parse(text) {
                 Ok(ast) => {
                     // An integral depends on its rate only through its
-                    // state: `y = integ((u - y)/tau)` is no circle.
-                    if integral_parts(&ast).is_none() {
+                    // state, a sampled signal on its value only through
+                    // the hold: `y = integ((u - y)/tau)` is no circle.
+                    if matches!(form(&ast), Form::Plain) {
                         for (n, _) in ast.names() {
                             if let Some(Global::Signal(_, j)) = self.globals.get(n) {
                                 deps[i].push(j.index());
@@ -855,16 +901,32 @@ impl<'a> Resolver<'a> {
         }
         for (i, s) in b.signals.iter().enumerate() {
             let Some(ast) = &asts[i] else { continue };
-            let source = match integral_parts(ast) {
-                None => self.lower_signal(s, ast).map(SignalSource::Expr),
-                Some((rate, start)) => {
+            let source = match form(ast) {
+                Form::Plain => self.lower_signal(s, ast).map(SignalSource::Expr),
+                Form::Integral { rate, start } => {
                     let rate = self.lower_signal(s, rate);
-                    let start = match start {
-                        Some(a) => self.lower_start(s, a),
-                        None => Some(self.pool.num(0.0)),
-                    };
+                    let start = self.lower_fixed(s, start, "the start of `integ(rate, start)`");
                     rate.zip(start)
                         .map(|(rate, start)| SignalSource::Integral { rate, start })
+                }
+                Form::Sampled {
+                    value,
+                    period,
+                    start,
+                } => {
+                    let value = self.lower_signal(s, value);
+                    let period =
+                        self.lower_fixed(s, Some(period), "the period of `sample(value, period)`");
+                    let start =
+                        self.lower_fixed(s, start, "the start of `sample(value, period, start)`");
+                    match (value, period, start) {
+                        (Some(value), Some(period), Some(start)) => Some(SignalSource::Sampled {
+                            value,
+                            period,
+                            start,
+                        }),
+                        _ => None,
+                    }
                 }
             };
             if let Some(source) = source {
@@ -893,19 +955,29 @@ impl<'a> Resolver<'a> {
         }
     }
 
-    /// The start of an integral: parameters and numbers only.
-    fn lower_start(&mut self, s: &SignalDecl, ast: &Ast) -> Option<ExprId> {
-        let start = self.lower_signal(s, ast)?;
+    /// An argument fixed before the run (a start, a period): parameters
+    /// and numbers only; zero when absent.
+    fn lower_fixed(
+        &mut self,
+        s: &SignalDecl,
+        ast: Option<&Ast>,
+        what: &'static str,
+    ) -> Option<ExprId> {
+        let Some(ast) = ast else {
+            return Some(self.pool.num(0.0));
+        };
+        let value = self.lower_signal(s, ast)?;
         let time = self.pool.find_symbol("t");
         let moving =
-            self.pool.symbols_in(start).into_iter().find(|&x| {
+            self.pool.symbols_in(value).into_iter().find(|&x| {
                 Some(x) == time || self.pool.symbol_info(x).kind != SymbolKind::Parameter
             });
         match moving {
-            None => Some(start),
+            None => Some(value),
             Some(x) => {
-                self.errors.push(GraphError::IntegralStart {
+                self.errors.push(GraphError::NotFixed {
                     signal: s.name.clone(),
+                    what,
                     name: self.pool.symbol_name(x).to_string(),
                     span: shift(ast.span, s.text_offset).or(s.origin),
                 });

@@ -140,14 +140,16 @@ pub enum GraphError {
         /// Where the first is declared.
         span: Option<Span>,
     },
-    /// The start of an integral signal that depends on something that
-    /// changes (a signal, an input, time): a start value is fixed before
-    /// the run.
-    #[error("signal `{signal}`: the start of `integ(rate, start)` may use parameters only, not `{name}`")]
-    IntegralStart {
+    /// An argument fixed before the run (the start of an integral, the
+    /// period or start of a sampled signal) that depends on something that
+    /// changes: a signal, an input, time.
+    #[error("signal `{signal}`: {what} may use parameters only, not `{name}`")]
+    NotFixed {
         /// The signal.
         signal: String,
-        /// What the start uses.
+        /// Which argument.
+        what: &'static str,
+        /// What it uses.
         name: String,
         /// Where.
         span: Option<Span>,
@@ -191,7 +193,7 @@ impl GraphError {
             | GraphError::SignalIntoUnmodulated { span, .. }
             | GraphError::NotAStorage { span, .. }
             | GraphError::Circular { span, .. }
-            | GraphError::IntegralStart { span, .. }
+            | GraphError::NotFixed { span, .. }
             | GraphError::NotFinite { span, .. } => *span,
         }
     }

@@ -96,6 +96,17 @@ pub enum SignalSource {
         /// Its value at the start of a run (an expression of parameters).
         start: ExprId,
     },
+    /// A value sampled every `period` seconds from t = 0 and held in
+    /// between (`sample(value, period, start)`): a discrete-time signal of
+    /// a controller running at a fixed rate.
+    Sampled {
+        /// What is sampled; it may read the signal's own held value.
+        value: ExprId,
+        /// The sampling period (s), an expression of parameters.
+        period: ExprId,
+        /// The held value before the first sample.
+        start: ExprId,
+    },
 }
 
 /// A signal: a named value that modulated elements may use. No power flows

@@ -224,10 +224,9 @@ fn integrals_are_whole_signals_with_a_fixed_start() {
     let e = errors(&b);
     for (signal, used) in [("moving", "u"), ("timed", "t")] {
         assert!(
-            e.iter().any(
-                |e| matches!(e, GraphError::IntegralStart { signal: s, name, .. }
-                if s == signal && name == used)
-            ),
+            e.iter()
+                .any(|e| matches!(e, GraphError::NotFixed { signal: s, name, .. }
+                if s == signal && name == used)),
             "{signal}: {e:?}"
         );
     }
@@ -240,4 +239,43 @@ fn integrals_are_whole_signals_with_a_fixed_start() {
             "{owner}: {e:?}"
         );
     }
+}
+
+#[test]
+fn sampled_signals_are_held_and_take_fixed_periods() {
+    let mut b = GraphBuilder::new();
+    resistor(&mut b);
+    b.parameter("Ts", 0.01);
+    b.signal("x", SignalText::Input)
+        // Reads its own held value: hysteresis, no circle.
+        .signal(
+            "on",
+            SignalText::sampled("if(x > 1, 1, if(x < 0, 0, on))", "Ts", "1"),
+        );
+    let g = b.build().unwrap();
+    let on = g.signals().find(|(_, s)| s.name == "on").unwrap().1;
+    let bondcell_graph::SignalSource::Sampled { period, start, .. } = on.source else {
+        panic!("{:?}", on.source)
+    };
+    let values = g.parameter_values();
+    assert_eq!(g.pool().eval(period, &values), 0.01);
+    assert_eq!(g.pool().eval(start, &values), 1.0);
+
+    let mut b = GraphBuilder::new();
+    resistor(&mut b);
+    b.signal("x", SignalText::Input)
+        .signal("fast", SignalText::sampled("x", "x", "0"))
+        .signal("inner", SignalText::Expr("1 + sample(x, 0.1)".into()));
+    let e = errors(&b);
+    assert!(
+        e.iter()
+            .any(|e| matches!(e, GraphError::NotFixed { signal, what, .. }
+            if signal == "fast" && what.contains("period"))),
+        "{e:?}"
+    );
+    assert!(
+        e.iter()
+            .any(|e| matches!(e, GraphError::Expression { owner, .. } if owner == "inner")),
+        "{e:?}"
+    );
 }

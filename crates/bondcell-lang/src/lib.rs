@@ -45,6 +45,7 @@
 //! | `signal v = flow(I1) [m/s]` | a sensor: `effort(x)`, `flow(x)` of a bond or element, `state(x)` of a C or I |
 //! | `signal P = T_pwt * v` | a signal computed from signals, parameters and `t` |
 //! | `signal z = integ(r - v, z0)` | a continuous state of the signal part: the time integral of the rate from the start `z0` (parameters only; `integ(rate)` starts at 0). It may read itself and close loops (`y = integ((u - y)/tau)` is a low-pass); it is integrated with the graph's states, exported to FMUs and linearised like them |
+//! | `signal F = sample(kp*(r - v) + ki*z, Ts, 0)` | a discrete-time signal: the value taken every `Ts` seconds (parameters only) from t = 0 and held in between (zero-order hold), the start (default 0) before the first sample. It may read its own held value, which makes hysteresis (`on = sample(if(x < lo, 1, if(x > hi, 0, on)), Ts)`) and state machines; signals due at one instant are sampled in declaration order. `bondcell simulate` runs them; FMU export refuses them for now |
 //! | `KIND name = value` | Se/Sf/MSe/MSf: the source's value; TF/MTF/GY/MGY: the modulus; R/C/I: the linear parameter |
 //! | `R R1 : e = k*M*g*sign(f)` | a nonlinear law: R `: e = φ(f)` or `: f = φ(e)`, C `: e = φ(q)`, I `: f = φ(p)` |
 //! | `C K1 = c init 0.1` | an initial value of the energy variable (q of a C, p of an I); other states start at 0 |

@@ -35,8 +35,8 @@ pub const MAX_INSTANCES: usize = 1000;
 pub const MAX_DECLARATIONS: usize = 100_000;
 
 const PORT_VARIABLES: [&str; 5] = ["e", "f", "p", "q", "t"];
-const FUNCTIONS: [&str; 7] = ["min", "max", "pow", "if", "sat", "clamp", "integ"];
-const FUNCTIONS_NOTE: &str = "the functions are sqrt, sin, cos, tan, atan, tanh, exp, ln, abs, sign, min, max, pow, if(c, a, b) and sat(x, lo, hi); a whole signal may be integ(rate, start); tables are declared with `table`";
+const FUNCTIONS: [&str; 8] = ["min", "max", "pow", "if", "sat", "clamp", "integ", "sample"];
+const FUNCTIONS_NOTE: &str = "the functions are sqrt, sin, cos, tan, atan, tanh, exp, ln, abs, sign, min, max, pow, if(c, a, b) and sat(x, lo, hi); a whole signal may be integ(rate, start) or sample(value, period, start); tables are declared with `table`";
 
 fn is_function(name: &str) -> bool {
     Func::from_name(name).is_some() || FUNCTIONS.contains(&name)

@@ -966,7 +966,7 @@ impl<'a> LineParser<'a> {
             }
             rows.push(row);
             if self.eat(|t| *t == Tok::Comma).is_none()
-                && self.peek().is_none_or(|t| t.tok != Tok::RBracket)
+                && !self.peek().is_some_and(|t| t.tok == Tok::RBracket)
             {
                 return Err(Diagnostic::error(format!(
                     "expected `,` or `]` between the rows, found {}",

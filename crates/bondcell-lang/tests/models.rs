@@ -48,7 +48,7 @@ fn element_names(m: &Model) -> BTreeSet<String> {
 }
 
 /// (elements, bonds) expected for each file.
-const EXPECTED: [(&str, usize, usize); 17] = [
+const EXPECTED: [(&str, usize, usize); 18] = [
     ("fig1.bg", 11, 10),
     ("fig3_road.bg", 8, 7),
     ("fig5_cell.bg", 5, 4),
@@ -66,6 +66,7 @@ const EXPECTED: [(&str, usize, usize); 17] = [
     ("reference/inertia_emulation.bg", 4, 3),
     ("reference/pi_cruise.bg", 4, 3),
     ("reference/filtered_sensor.bg", 3, 2),
+    ("reference/sampled_cruise.bg", 4, 3),
 ];
 
 #[test]

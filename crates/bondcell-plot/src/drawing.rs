@@ -281,7 +281,10 @@ pub fn draw(graph: &BondGraph, causality: &Causality) -> Drawing {
         .collect();
     for (sid, s) in graph.signals() {
         let from: Option<(Pt, Option<BoxRect>)> = match s.source {
-            SignalSource::Input | SignalSource::Expr(_) | SignalSource::Integral { .. } => geo
+            SignalSource::Input
+            | SignalSource::Expr(_)
+            | SignalSource::Integral { .. }
+            | SignalSource::Sampled { .. } => geo
                 .signals
                 .get(sid.index())
                 .copied()
@@ -310,6 +313,7 @@ pub fn draw(graph: &BondGraph, causality: &Causality) -> Drawing {
             }
             SignalSource::Input => "input".to_string(),
             SignalSource::Integral { .. } => "integral".to_string(),
+            SignalSource::Sampled { .. } => "sampled".to_string(),
             _ => "expression".to_string(),
         };
         sc.group(&format!("signal {} ({what})", s.name));

@@ -118,7 +118,10 @@ enum Node {
 pub(crate) fn has_label(source: &SignalSource) -> bool {
     matches!(
         source,
-        SignalSource::Input | SignalSource::Expr(_) | SignalSource::Integral { .. }
+        SignalSource::Input
+            | SignalSource::Expr(_)
+            | SignalSource::Integral { .. }
+            | SignalSource::Sampled { .. }
     )
 }
 

@@ -29,6 +29,7 @@
 mod error;
 mod linalg;
 mod linearize;
+pub mod math;
 pub mod native;
 mod plant;
 mod simulation;

@@ -16,8 +16,10 @@
 //! allocating registers. The results are those of the interpreter
 //! ([`Tape`](crate::Tape)) bit for bit for the IEEE basic operations (+ − ×
 //! ÷ sqrt, comparisons, `min`/`max`/`sign`/`abs`/`if`, tables, integer
-//! powers) and come from the same libm for the others: the flags keep IEEE
-//! semantics (`-fno-math-errno`, `-ffp-contract=off`, never `-ffast-math`).
+//! powers, and `tanh`, which both take from [`math`](crate::math) rather
+//! than libm) and come from the same libm for the others: the flags keep
+//! IEEE semantics (`-fno-math-errno`, `-ffp-contract=off`, never
+//! `-ffast-math`).
 //!
 //! Libraries are cached by a hash of their C source in
 //! [`NativeOptions::resolved_cache_dir`]: a build whose source is already
@@ -45,7 +47,7 @@
 //! }
 //! ```
 
-mod codegen;
+pub(crate) mod codegen;
 #[cfg(unix)]
 mod dl;
 

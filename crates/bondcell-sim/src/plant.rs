@@ -34,20 +34,37 @@ struct NativeKernels {
     jacobian: NativeFn,
     /// One per Newton block: residuals then the Jacobian row-major.
     blocks: Vec<NativeFn>,
+    /// One per output group, its outputs in the group's order.
+    groups: Vec<NativeFn>,
     library: NativeLibrary,
 }
 
-/// True when every value is finite. Branch-free integer arithmetic, so
-/// that it vectorises to an and, an add and an or per pair of values: the
-/// exponent field plus one unit of it carries into the sign bit exactly
-/// when the exponent is all ones (an infinity or a NaN).
+/// Outputs read together by a sampled controller
+/// ([`PlantBuilder::sampled_outputs`]), evaluated without the others.
+#[derive(Clone, Debug)]
+struct OutputGroup {
+    /// Where each of its outputs sits among the plant's outputs.
+    indices: Vec<usize>,
+    tape: Tape,
+    regs: Vec<f64>,
+    /// The group's values, in its order, before they are scattered.
+    values: Vec<f64>,
+}
+
+/// True when every value is finite. One value at a time, on purpose: the
+/// values were just stored one by one by a native kernel, and a vector
+/// load spanning two such stores cannot be forwarded from them (it waits
+/// for both to reach the cache, a dozen cycles per evaluation), while a
+/// scalar load is forwarded at once. The early exit keeps the compiler
+/// from vectorising the loop.
 #[inline]
 fn all_finite(v: &[f64]) -> bool {
-    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    let carry = v
-        .iter()
-        .fold(0u64, |acc, x| acc | ((x.to_bits() & EXPONENT) + (1 << 52)));
-    carry >> 63 == 0
+    for x in v {
+        if !x.is_finite() {
+            return false;
+        }
+    }
+    true
 }
 
 /// Nonlinear loop solved by Newton at each evaluation.
@@ -66,7 +83,12 @@ struct NewtonBlock {
 pub struct Plant {
     initial: Vec<f64>,
     n_states: usize,
+    /// Slots of the input segment: the inputs given from outside, then the
+    /// held values of the sampled signals.
     n_inputs: usize,
+    /// Inputs given from outside (`set_inputs`).
+    n_given: usize,
+    sampled: Vec<Sampled>,
     n_vars: usize,
     state_names: Vec<String>,
     input_names: Vec<String>,
@@ -80,6 +102,7 @@ pub struct Plant {
     sw_regs: Vec<f64>,
     jacobian: Tape,
     blocks: Vec<NewtonBlock>,
+    groups: Vec<OutputGroup>,
     regs: Vec<f64>,
     out_regs: Vec<f64>,
     jac_regs: Vec<f64>,
@@ -95,6 +118,16 @@ pub struct Plant {
     pub evaluations: u64,
 }
 
+/// A signal `sample(value, period, start)` of the model: held in its slot
+/// of the input segment, set by [`Plant::sample`].
+#[derive(Clone, Debug)]
+struct Sampled {
+    name: String,
+    period: f64,
+    start: f64,
+    value: Tape,
+}
+
 /// Parameter values to use instead of the model's.
 pub type Overrides<'a> = &'a [(&'a str, f64)];
 
@@ -106,6 +139,7 @@ pub struct PlantBuilder<'s> {
     overrides: Vec<(String, f64)>,
     outputs: Vec<String>,
     integrals: Vec<(String, String)>,
+    groups: Vec<Vec<String>>,
     backend: Backend,
 }
 
@@ -131,6 +165,18 @@ impl<'s> PlantBuilder<'s> {
         self
     }
 
+    /// Outputs (among [`outputs`](Self::outputs)) that a sampled
+    /// controller reads together: they get a kernel of their own, and a
+    /// [`Simulation`](crate::Simulation) evaluates only them at the samples
+    /// of a controller that says it reads nothing else
+    /// ([`Controller::reads`](crate::Controller::reads)), instead of every
+    /// output. Call once per group.
+    pub fn sampled_outputs(mut self, names: &[&str]) -> Self {
+        self.groups
+            .push(names.iter().map(|n| n.to_string()).collect());
+        self
+    }
+
     /// Evaluate with this backend (the interpreter by default).
     pub fn backend(mut self, backend: Backend) -> Self {
         self.backend = backend;
@@ -150,7 +196,14 @@ impl<'s> PlantBuilder<'s> {
             .iter()
             .map(|(a, b)| (a.as_str(), b.as_str()))
             .collect();
-        Plant::compile(self.sys, &overrides, &outputs, &integrals, &self.backend)
+        Plant::compile(
+            self.sys,
+            &overrides,
+            &outputs,
+            &integrals,
+            &self.groups,
+            &self.backend,
+        )
     }
 }
 
@@ -162,6 +215,7 @@ impl Plant {
             overrides: Vec::new(),
             outputs: Vec::new(),
             integrals: Vec::new(),
+            groups: Vec::new(),
             backend: Backend::Interpreter,
         }
     }
@@ -173,7 +227,7 @@ impl Plant {
         overrides: Overrides<'_>,
         outputs: &[&str],
     ) -> Result<Plant, SimError> {
-        Plant::compile(sys, overrides, outputs, &[], &Backend::Interpreter)
+        Plant::compile(sys, overrides, outputs, &[], &[], &Backend::Interpreter)
     }
 
     fn compile(
@@ -181,6 +235,7 @@ impl Plant {
         overrides: Overrides<'_>,
         outputs: &[&str],
         integrals: &[(&str, &str)],
+        groups: &[Vec<String>],
         backend: &Backend,
     ) -> Result<Plant, SimError> {
         let mut pool = sys.pool().clone();
@@ -241,6 +296,7 @@ impl Plant {
             integral_rates.push(e);
         }
         vars.extend(&sys.inputs);
+        vars.extend(sys.sampled.iter().map(|x| x.symbol));
         vars.push(sys.time);
         let n_states = state_names.len();
         // Where each state starts unless told otherwise: integral signals
@@ -251,7 +307,8 @@ impl Plant {
             .map(|s| pool.eval(s.start, &scratch))
             .collect();
         initial.resize(n_states, 0.0);
-        let n_inputs = sys.inputs.len();
+        let n_given = sys.inputs.len();
+        let n_inputs = n_given + sys.sampled.len();
         let mut blocks = Vec::new();
         for b in &sys.implicit {
             let first = vars.len();
@@ -280,6 +337,28 @@ impl Plant {
             out_roots.push(e);
         }
         let out_roots = fold(&mut pool, &out_roots);
+        let mut group_indices = Vec::with_capacity(groups.len());
+        for names in groups {
+            let mut indices = Vec::with_capacity(names.len());
+            for name in names {
+                let i = output_names.iter().position(|n| n == name).ok_or_else(|| {
+                    SimError::UnknownName {
+                        what: "sampled output",
+                        name: name.clone(),
+                        hint: format!(
+                            " (a sampled output must be one of the outputs: {})",
+                            output_names.join(", ")
+                        ),
+                    }
+                })?;
+                indices.push(i);
+            }
+            group_indices.push(indices);
+        }
+        let group_roots: Vec<Vec<ExprId>> = group_indices
+            .iter()
+            .map(|ix| ix.iter().map(|&i| out_roots[i]).collect())
+            .collect();
         let mut jac_roots = Vec::with_capacity(n_states * n_states);
         for &r in &rates {
             for &s in &vars[..n_states] {
@@ -303,6 +382,7 @@ impl Plant {
                     m.add(&jac_roots),
                 ];
                 let block_idx: Vec<usize> = blocks.iter().map(|(_, _, r)| m.add(r)).collect();
+                let group_idx: Vec<usize> = group_roots.iter().map(|r| m.add(r)).collect();
                 match m.build(options) {
                     Ok(library) => (
                         Some(NativeKernels {
@@ -311,6 +391,10 @@ impl Plant {
                             switching: library.function(idx[2]).clone(),
                             jacobian: library.function(idx[3]).clone(),
                             blocks: block_idx
+                                .iter()
+                                .map(|&k| library.function(k).clone())
+                                .collect(),
+                            groups: group_idx
                                 .iter()
                                 .map(|&k| library.function(k).clone())
                                 .collect(),
@@ -334,6 +418,19 @@ impl Plant {
                 tape: Tape::compile(&pool, &vars, &roots),
             })
             .collect::<Vec<_>>();
+        let groups = group_indices
+            .into_iter()
+            .zip(&group_roots)
+            .map(|(indices, roots)| {
+                let tape = Tape::compile(&pool, &vars, roots);
+                OutputGroup {
+                    regs: tape.registers(),
+                    values: vec![0.0; indices.len()],
+                    indices,
+                    tape,
+                }
+            })
+            .collect();
         let mut diag_roots = Vec::new();
         let mut diag_names = Vec::new();
         for (i, name) in sys.bond_names.iter().enumerate() {
@@ -344,10 +441,40 @@ impl Plant {
         let diag_roots = fold(&mut pool, &diag_roots);
         let diagnostics: Vec<(String, ExprId)> = diag_names.into_iter().zip(diag_roots).collect();
         let n_vars = vars.len();
+        let mut sampled = Vec::with_capacity(sys.sampled.len());
+        for x in &sys.sampled {
+            let name = pool.symbol_name(x.symbol).to_string();
+            let (period, start) = (pool.eval(x.period, &scratch), pool.eval(x.start, &scratch));
+            if !(period.is_finite() && period > 0.0) {
+                return Err(SimError::Settings(format!(
+                    "signal `{name}` is sampled every {period} s: the period must be a positive number of seconds"
+                )));
+            }
+            // Newton loops would need solving at each sample: refused
+            // rather than sampled from stale tear values.
+            if !sys.implicit.is_empty() {
+                return Err(SimError::Settings(format!(
+                    "signal `{name}` is sampled in a model with nonlinear algebraic loops, which sampled signals do not support yet"
+                )));
+            }
+            let value = fold(&mut pool, &[x.value]);
+            sampled.push(Sampled {
+                name,
+                period,
+                start,
+                value: Tape::compile(&pool, &vars, &value),
+            });
+        }
+        let mut inputs = vec![0.0; n_inputs];
+        for (slot, x) in inputs[n_given..].iter_mut().zip(&sampled) {
+            *slot = x.start;
+        }
         Ok(Plant {
             initial,
             n_states,
             n_inputs,
+            n_given,
+            sampled,
             n_vars,
             state_names,
             input_names: sys
@@ -366,7 +493,8 @@ impl Plant {
             outputs: outputs_tape,
             jacobian: jac_tape,
             blocks,
-            inputs: vec![0.0; n_inputs],
+            groups,
+            inputs,
             pool,
             vars,
             diagnostics,
@@ -440,21 +568,61 @@ impl Plant {
 
     /// Hold these input values until the next call.
     pub fn set_inputs(&mut self, u: &[f64]) -> Result<(), SimError> {
-        if u.len() != self.n_inputs {
+        if u.len() != self.n_given {
             return Err(SimError::Settings(format!(
                 "{} input values given, the model has {} inputs ({})",
                 u.len(),
-                self.n_inputs,
+                self.n_given,
                 self.input_names.join(", ")
             )));
         }
-        self.inputs.copy_from_slice(u);
+        self.inputs[..self.n_given].copy_from_slice(u);
         Ok(())
     }
 
     /// The inputs held now.
     pub fn inputs(&self) -> &[f64] {
-        &self.inputs
+        &self.inputs[..self.n_given]
+    }
+
+    /// Number of sampled signals (`sample(value, period, start)`).
+    pub fn sampled_count(&self) -> usize {
+        self.sampled.len()
+    }
+
+    /// Name, period (s) and start value of sampled signal `k`.
+    pub fn sampled_signal(&self, k: usize) -> (&str, f64, f64) {
+        let x = &self.sampled[k];
+        (&x.name, x.period, x.start)
+    }
+
+    /// The value held by sampled signal `k` now.
+    pub fn held(&self, k: usize) -> f64 {
+        self.inputs[self.n_given + k]
+    }
+
+    /// Hold `v` in sampled signal `k` (to restart a run from a saved
+    /// point; [`Plant::sample`] is the sampling itself).
+    pub fn set_held(&mut self, k: usize, v: f64) {
+        self.inputs[self.n_given + k] = v;
+    }
+
+    /// Sample signal `k` at `(t, x)`: evaluate its value with the inputs
+    /// and held values of now, and hold it. Returns the new value; a
+    /// non-finite one is an error naming the signal, and nothing is held.
+    pub fn sample(&mut self, k: usize, t: f64, x: &[f64]) -> Result<f64, SimError> {
+        let tape = &self.sampled[k].value;
+        let mut regs = tape.registers();
+        Self::load(&mut regs, self.n_states, x, &self.inputs, t);
+        tape.run(&mut regs);
+        let mut v = [0.0];
+        tape.outputs_into(&regs, &mut v);
+        if !v[0].is_finite() {
+            let name = self.sampled[k].name.clone();
+            return Err(self.non_finite(t, x, &format!("the sample of `{name}`"), v[0]));
+        }
+        self.inputs[self.n_given + k] = v[0];
+        Ok(v[0])
     }
 
     fn load(regs: &mut [f64], n_states: usize, x: &[f64], u: &[f64], t: f64) {
@@ -665,6 +833,48 @@ impl Plant {
         Ok(())
     }
 
+    /// The output group ([`PlantBuilder::sampled_outputs`]) that holds
+    /// every output in `reads` (indices into [`Plant::output_names`]), if
+    /// one does: the first such, in the order they were declared.
+    pub fn output_group_covering(&self, reads: &[usize]) -> Option<usize> {
+        self.groups
+            .iter()
+            .position(|g| reads.iter().all(|r| g.indices.contains(r)))
+    }
+
+    /// The outputs of group `k` at `(t, x)` with the held inputs, each
+    /// written at its own index of `y` (which holds one value per output);
+    /// the other entries of `y` are left as they are. The values are those
+    /// [`Plant::outputs`] gives, bit for bit. A plant with nonlinear loops
+    /// evaluates all its outputs here.
+    ///
+    /// # Panics
+    /// If there is no group `k`, or `y` is shorter than the outputs.
+    pub fn outputs_group(
+        &mut self,
+        k: usize,
+        t: f64,
+        x: &[f64],
+        y: &mut [f64],
+    ) -> Result<(), SimError> {
+        if !self.blocks.is_empty() {
+            return self.outputs(t, x, y);
+        }
+        let g = &mut self.groups[k];
+        match &self.native {
+            Some(n) => n.groups[k].eval3(x, &self.inputs, &[t], &mut g.values),
+            None => {
+                Self::load(&mut g.regs, self.n_states, x, &self.inputs, t);
+                g.tape.run(&mut g.regs);
+                g.tape.outputs_into(&g.regs, &mut g.values);
+            }
+        }
+        for (&i, &v) in g.indices.iter().zip(&g.values) {
+            y[i] = v;
+        }
+        Ok(())
+    }
+
     /// Explain a non-finite value: the first bond variable, in evaluation
     /// order, that is not finite, and the element that sets it.
     fn non_finite(&self, t: f64, x: &[f64], what: &str, value: f64) -> SimError {
@@ -764,6 +974,7 @@ fn find_variable(sys: &EquationSystem, pool: &ExprPool, name: &str) -> Option<Ex
     }
     sys.inputs
         .iter()
+        .chain(sys.sampled.iter().map(|x| &x.symbol))
         .find(|s| pool.symbol_name(**s) == name)
         .map(|s| pool.sym(*s))
 }

@@ -22,6 +22,17 @@ pub trait Controller {
     /// (in the order of [`Plant::input_names`]); inputs it does not own it
     /// leaves as they are.
     fn update(&mut self, t: f64, y: &[f64], u: &mut [f64]);
+
+    /// The outputs [`update`](Controller::update) reads, as indices into
+    /// [`Plant::output_names`], when it reads only some. If a group of
+    /// the plant's outputs holds them all
+    /// ([`PlantBuilder::sampled_outputs`](crate::PlantBuilder::sampled_outputs)),
+    /// [`Simulation::run`] evaluates only that group before the update: the
+    /// other entries of `y` then hold older values, which the controller
+    /// promises not to read. `None` (the default): every output is fresh.
+    fn reads(&self) -> Option<&[usize]> {
+        None
+    }
 }
 
 /// What [`Simulation::step`] did.
@@ -61,7 +72,10 @@ pub struct Simulation {
     g: Vec<f64>,
     /// Work buffers reused between steps.
     g_end: Vec<f64>,
-    x_start: Vec<f64>,
+    /// The integrator that re-integrates trial steps of the event search
+    /// (kept to reuse its buffers).
+    scratch: Option<Integrator>,
+    scratch_dense: Dense,
     /// `g` already holds the values at the end of the last step.
     g_current: bool,
     events: u64,
@@ -94,7 +108,8 @@ impl Simulation {
         Ok(Simulation {
             g,
             g_end: Vec::new(),
-            x_start: Vec::new(),
+            scratch: None,
+            scratch_dense: Dense::default(),
             g_current: false,
             events: 0,
             close_events: 0,
@@ -187,9 +202,6 @@ impl Simulation {
             ));
         }
         let t0 = self.t;
-        let mut x0 = std::mem::take(&mut self.x_start);
-        x0.clear();
-        x0.extend_from_slice(&self.x);
         let t_new = self.integrator.step(
             &mut self.plant,
             self.t,
@@ -200,8 +212,17 @@ impl Simulation {
         // Land exactly on the stop time despite rounding.
         let reached = (self.stop - t_new).abs() <= 1e-12 * self.stop.abs().max(1.0);
         let t_new = if reached { self.stop } else { t_new };
+        // Every method leaves the step's start state as the first vector
+        // of its dense output: borrow it (a swap, not a copy) for the
+        // event search.
+        let x0 = match self.dense.data.first_mut() {
+            Some(d) => std::mem::take(d),
+            None => self.x.clone(),
+        };
         let found = self.locate_event(t0, &x0, t_new);
-        self.x_start = x0;
+        if let Some(d) = self.dense.data.first_mut() {
+            *d = x0;
+        }
         if let Some((index, te, xe)) = found? {
             self.x = xe;
             self.t = te;
@@ -273,19 +294,60 @@ impl Simulation {
         let g0 = self.g.clone();
         let (mut lo, mut hi) = (t0, t_new);
         let mut x_hi = self.x.clone();
+        // The bracket [lo, hi] holds the first crossing: nothing has
+        // crossed at lo, something has at hi. Trials come from the secant
+        // through the switching values at both ends (the earliest crossing
+        // among the functions that changed sign), with the Illinois
+        // weighting when one end is kept twice running; they stay a
+        // quarter of the tolerance inside the bracket, so that once the
+        // estimate has converged the next trial lands across the crossing
+        // and closes the bracket; and when two trials have not halved it,
+        // the next one bisects. A few trials instead of bisection's thirty.
+        let mut g_lo = g0.clone();
+        let mut g_hi = g1;
         let mut g = vec![0.0; m];
+        let (mut w_lo, mut w_hi) = (1.0f64, 1.0f64);
+        let mut kept: [Option<bool>; 2] = [None, None];
+        let mut widths = [f64::INFINITY; 2];
+        let nudge = 0.25 * EVENT_TOLERANCE;
         while hi - lo > 0.5 * EVENT_TOLERANCE {
-            let mid = 0.5 * (lo + hi);
-            if mid <= lo || mid >= hi {
-                break;
+            let width = hi - lo;
+            let mut frac = 1.0f64;
+            for k in 0..m {
+                if crossed(g0[k], g_hi[k]) {
+                    let (a, b) = (w_lo * g_lo[k], w_hi * g_hi[k]);
+                    frac = frac.min(a / (a - b));
+                }
             }
+            let mut mid = if width > 0.5 * widths[1] || !frac.is_finite() {
+                0.5 * (lo + hi)
+            } else {
+                (lo + frac * width).clamp(lo + nudge, hi - nudge)
+            };
+            if mid <= lo || mid >= hi {
+                mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+            }
+            widths = [width, widths[0]];
             let x = self.integrate_from(t0, x0, mid)?;
             self.plant.switching(mid, &x, &mut g);
-            if (0..m).any(|k| crossed(g0[k], g[k])) {
+            let hit = (0..m).any(|k| crossed(g0[k], g[k]));
+            if hit {
                 hi = mid;
                 x_hi = x;
+                std::mem::swap(&mut g_hi, &mut g);
             } else {
                 lo = mid;
+                std::mem::swap(&mut g_lo, &mut g);
+            }
+            // Illinois: an end kept twice running counts half as much.
+            kept = [Some(hit), kept[0]];
+            match kept {
+                [Some(true), Some(true)] => w_lo *= 0.5,
+                [Some(false), Some(false)] => w_hi *= 0.5,
+                _ => (w_lo, w_hi) = (1.0, 1.0),
             }
         }
         self.plant.switching(hi, &x_hi, &mut g);
@@ -296,18 +358,43 @@ impl Simulation {
     /// Integrate from `(t0, x0)` to `t1` with a fresh copy of the
     /// integrator, leaving the simulation's own state untouched.
     fn integrate_from(&mut self, t0: f64, x0: &[f64], t1: f64) -> Result<Vec<f64>, SimError> {
-        let mut integrator = self.integrator.clone();
-        integrator.restart();
-        let mut dense = Dense::default();
+        let mut integrator = match self.scratch.take() {
+            Some(mut s) => {
+                s.restart_as(&self.integrator);
+                s
+            }
+            None => {
+                let mut s = self.integrator.clone();
+                s.restart();
+                s
+            }
+        };
+        let mut dense = std::mem::take(&mut self.scratch_dense);
         let (mut t, mut x) = (t0, x0.to_vec());
+        let mut result = Ok(());
         while t1 - t > 1e-15 * t1.abs().max(1.0) {
-            t = integrator.step(&mut self.plant, t, &mut x, t1, &mut dense)?;
+            match integrator.step(&mut self.plant, t, &mut x, t1, &mut dense) {
+                Ok(tn) => t = tn,
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            }
         }
-        Ok(x)
+        self.scratch = Some(integrator);
+        self.scratch_dense = dense;
+        result.map(|()| x)
     }
 
     /// The states at a time inside the last step.
     pub fn interpolate(&self, t: f64) -> Result<Vec<f64>, SimError> {
+        let mut out = vec![0.0; self.x.len()];
+        self.interpolate_into(t, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Simulation::interpolate`] into a buffer of one value per state.
+    fn interpolate_into(&self, t: f64, out: &mut [f64]) -> Result<(), SimError> {
         let (a, b) = (self.dense.t0, self.dense.t0 + self.dense.h);
         let tol = 1e-9 * b.abs().max(1.0);
         if t < a - tol || t > b + tol {
@@ -315,14 +402,16 @@ impl Simulation {
                 "t = {t} s is outside the last step [{a}, {b}] s"
             )));
         }
-        let mut out = vec![0.0; self.x.len()];
-        self.dense.interpolate(t, &mut out);
-        Ok(out)
+        self.dense.interpolate(t, out);
+        Ok(())
     }
 
     /// Run to `t_end`, recording the states and the plant's outputs every
     /// `dt_out` seconds, with `controllers` sampled at their periods
-    /// (each runs first at the start time).
+    /// (each runs first at the start time). The model's sampled signals
+    /// (`sample(value, period)`) are taken at the multiples of their
+    /// periods, before the controllers due at the same instant; a row
+    /// recorded at a sample instant shows the values just taken.
     pub fn run(
         &mut self,
         t_end: f64,
@@ -355,18 +444,52 @@ impl Simulation {
         let n_out = self.plant.output_names().len();
         let mut y = vec![0.0; n_out];
         let mut u = self.plant.inputs().to_vec();
+        let mut x_out = vec![0.0; self.x.len()];
         // Sample counters, not accumulated sums, so sample times do not drift.
         let mut samples: Vec<u64> = vec![0; controllers.len()];
+        // The output group each controller reads, if it reads one.
+        let groups: Vec<Option<usize>> = controllers
+            .iter()
+            .map(|c| c.reads().and_then(|r| self.plant.output_group_covering(r)))
+            .collect();
         let mut out_k: u64 = 0;
         let next_out = |k: u64| t0 + k as f64 * dt_out;
+        // The model's own sampled signals, at multiples of their periods
+        // from t = 0 (the first one at or after the start).
+        let periods: Vec<f64> = (0..self.plant.sampled_count())
+            .map(|j| self.plant.sampled_signal(j).1)
+            .collect();
+        let mut sampled_k: Vec<u64> = periods
+            .iter()
+            .map(|p| (t0 / p - 1e-9).ceil().max(0.0) as u64)
+            .collect();
         loop {
+            // Sampled signals due now, in declaration order, before the
+            // controllers: each sample sees the ones before it.
+            let mut sampled_now = false;
+            for (j, (k, p)) in sampled_k.iter_mut().zip(&periods).enumerate() {
+                if *k as f64 * p <= self.t + 1e-12 * self.t.abs().max(1.0) {
+                    let before = self.plant.held(j);
+                    let after = self.plant.sample(j, self.t, &self.x)?;
+                    sampled_now |= after != before;
+                    *k += 1;
+                }
+            }
+            if sampled_now {
+                // A held value changed: a discontinuity, as new inputs are.
+                self.integrator.restart();
+                self.plant.switching(self.t, &self.x, &mut self.g);
+            }
             // Controllers due now, in the order given. Each one's commands
             // take effect before the next reads the plant: a sensor sees
             // what the controller before it has just commanded.
-            for (c, k) in controllers.iter_mut().zip(samples.iter_mut()) {
+            for ((c, k), group) in controllers.iter_mut().zip(samples.iter_mut()).zip(&groups) {
                 let ts = t0 + *k as f64 * c.period();
                 if ts <= self.t + 1e-12 * self.t.abs().max(1.0) {
-                    self.plant.outputs(self.t, &self.x, &mut y)?;
+                    match *group {
+                        Some(g) => self.plant.outputs_group(g, self.t, &self.x, &mut y)?,
+                        None => self.plant.outputs(self.t, &self.x, &mut y)?,
+                    }
                     c.update(self.t, &y, &mut u);
                     self.set_inputs(&u)?;
                     *k += 1;
@@ -376,13 +499,13 @@ impl Simulation {
             while next_out(out_k) <= self.t + 1e-12 * self.t.abs().max(1.0)
                 && next_out(out_k) <= t_end + 1e-12
             {
-                let x = if (next_out(out_k) - self.t).abs() <= 1e-12 * self.t.abs().max(1.0) {
-                    self.x.clone()
+                if (next_out(out_k) - self.t).abs() <= 1e-12 * self.t.abs().max(1.0) {
+                    x_out.copy_from_slice(&self.x);
                 } else {
-                    self.interpolate(next_out(out_k))?
+                    self.interpolate_into(next_out(out_k), &mut x_out)?;
                 };
-                self.plant.outputs(next_out(out_k), &x, &mut y)?;
-                trace.push(next_out(out_k), &x, &y, self.plant.inputs());
+                self.plant.outputs(next_out(out_k), &x_out, &mut y)?;
+                trace.push(next_out(out_k), &x_out, &y, self.plant.inputs());
                 out_k += 1;
             }
             if self.t >= t_end {
@@ -402,6 +525,9 @@ impl Simulation {
             for (c, k) in controllers.iter().zip(&samples) {
                 stop = stop.min(t0 + *k as f64 * c.period());
             }
+            for (k, p) in sampled_k.iter().zip(&periods) {
+                stop = stop.min(*k as f64 * p);
+            }
             self.set_stop_time(stop.max(self.t))?;
             loop {
                 let before = self.t;
@@ -411,9 +537,9 @@ impl Simulation {
                     && next_out(out_k) > before
                     && next_out(out_k) <= t_end
                 {
-                    let x = self.interpolate(next_out(out_k))?;
-                    self.plant.outputs(next_out(out_k), &x, &mut y)?;
-                    trace.push(next_out(out_k), &x, &y, self.plant.inputs());
+                    self.interpolate_into(next_out(out_k), &mut x_out)?;
+                    self.plant.outputs(next_out(out_k), &x_out, &mut y)?;
+                    trace.push(next_out(out_k), &x_out, &y, self.plant.inputs());
                     out_k += 1;
                 }
                 if status == StepStatus::ReachedStop {

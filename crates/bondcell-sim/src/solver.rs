@@ -104,24 +104,16 @@ pub(crate) struct Dense {
 }
 
 impl Dense {
-    /// Hermite data for the step `[t0, t0 + h]`, reusing the buffers.
-    pub(crate) fn set_hermite(
-        &mut self,
-        t0: f64,
-        h: f64,
-        x0: &[f64],
-        x1: &[f64],
-        f0: &[f64],
-        f1: &[f64],
-    ) {
+    /// Hermite data for a step from `t0` of `n` states, to be written in
+    /// place: `data` is x0, x1, f0, f1 (buffers reused). The step's length
+    /// is set once the data is complete (until then `h = 0`: a failed step
+    /// leaves no interpolant that mixes two steps).
+    pub(crate) fn prepare_hermite(&mut self, t0: f64, n: usize) {
         self.t0 = t0;
-        self.h = h;
+        self.h = 0.0;
         self.dopri = false;
-        if self.data.len() != 4 || self.data[0].len() != x0.len() {
-            self.data = vec![vec![0.0; x0.len()]; 4];
-        }
-        for (d, s) in self.data.iter_mut().zip([x0, x1, f0, f1]) {
-            d.copy_from_slice(s);
+        if self.data.len() != 4 || self.data.iter().any(|d| d.len() != n) {
+            self.data = vec![vec![0.0; n]; 4];
         }
     }
 
@@ -267,6 +259,22 @@ impl Integrator {
         self.fsal = false;
     }
 
+    /// Become a restarted copy of `other` (what `other.clone()` then
+    /// [`restart`](Self::restart) gives), keeping this one's buffers: the
+    /// stages are recomputed after a restart, so only the method and the
+    /// step size carry over.
+    pub(crate) fn restart_as(&mut self, other: &Integrator) {
+        self.method = other.method;
+        self.h = other.h;
+        self.stats = other.stats;
+        if self.k.len() != other.k.len()
+            || self.k.iter().zip(&other.k).any(|(a, b)| a.len() != b.len())
+        {
+            self.k.clone_from(&other.k);
+        }
+        self.fsal = false;
+    }
+
     /// One step from `(t, x)`, not beyond `t_limit`. Updates `x` and returns
     /// the new time, leaving interpolation data in `dense`.
     pub(crate) fn step(
@@ -297,32 +305,44 @@ impl Integrator {
         dense: &mut Dense,
     ) -> Result<f64, SimError> {
         let n = x.len();
-        // k[0..4] are the stages, k[4] the stage point, k[5] the start state:
-        // no allocation per step.
-        let [k1, k2, k3, k4, tmp, x0, ..] = &mut self.k[..] else {
-            return Err(SimError::Settings("rk4 needs six work vectors".into()));
+        // The first and last stages and the start and end states are the
+        // Hermite data: they are computed in `dense`'s own buffers, nothing
+        // is copied there afterwards. k[1], k[2] are the middle stages, k[4]
+        // the stage point: no allocation per step.
+        dense.prepare_hermite(t, n);
+        let [x0, x1, k1, k4] = &mut dense.data[..] else {
+            return Err(SimError::Settings("rk4 needs four dense vectors".into()));
         };
+        let [_, k2, k3, _, tmp, ..] = &mut self.k[..] else {
+            return Err(SimError::Settings("rk4 needs five work vectors".into()));
+        };
+        // `x + c·k` element by element (zipped: no bounds checks, and the
+        // compiler may use vector instructions; every element still sees
+        // the same two roundings).
+        fn stage(point: &mut [f64], x: &[f64], c: f64, k: &[f64]) {
+            for ((p, xi), ki) in point.iter_mut().zip(x).zip(k) {
+                *p = xi + c * ki;
+            }
+        }
         x0.copy_from_slice(x);
+        let half = 0.5 * h;
         plant.rates(t, x, k1)?;
-        for i in 0..n {
-            tmp[i] = x[i] + 0.5 * h * k1[i];
-        }
+        stage(tmp, x, half, k1);
         plant.rates(t + 0.5 * h, tmp, k2)?;
-        for i in 0..n {
-            tmp[i] = x[i] + 0.5 * h * k2[i];
-        }
+        stage(tmp, x, half, k2);
         plant.rates(t + 0.5 * h, tmp, k3)?;
-        for i in 0..n {
-            tmp[i] = x[i] + h * k3[i];
-        }
+        stage(tmp, x, h, k3);
         plant.rates(t + h, tmp, k4)?;
-        for i in 0..n {
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
         // Hermite interpolation with k4 = f(t+h, x + h·k3) as the end slope:
         // third order, and no fifth evaluation per step (events are located
         // by re-integration, not on this interpolant).
-        dense.set_hermite(t, h, x0, x, k1, k4);
+        let sixth = h / 6.0;
+        let stages = k1.iter().zip(k2.iter()).zip(k3.iter()).zip(k4.iter());
+        for ((xi, e), (((a, b), c), d)) in x.iter_mut().zip(x1.iter_mut()).zip(stages) {
+            *xi += sixth * (a + 2.0 * b + 2.0 * c + d);
+            *e = *xi;
+        }
+        dense.h = h;
         self.stats.accepted += 1;
         Ok(t + h)
     }

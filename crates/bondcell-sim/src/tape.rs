@@ -5,6 +5,9 @@
 //!
 //! Register layout: `0..n_vars` hold the variables (the caller writes them),
 //! then the constants (written once), then temporaries.
+//!
+//! The functions are std's, but for `tanh`, which is
+//! [`math::tanh`](crate::math::tanh) (as in the native code).
 
 use bondcell_expr::{Cmp, ExprId, ExprPool, FastMap, Func, Node, Symbol, Table};
 
@@ -20,6 +23,8 @@ enum Op {
     Powi(u32, i32),
     Powf(u32, u32),
     Call(Func, u32),
+    /// `tanh` is [`crate::math::tanh`], not libm's.
+    Tanh(u32),
     Min(u32, u32),
     Max(u32, u32),
     Compare(Cmp, u32, u32),
@@ -170,6 +175,7 @@ impl Tape {
                     Some(n) if n.fract() == 0.0 && n.abs() <= 64.0 => Op::Powi(r(a), n as i32),
                     _ => Op::Powf(r(a), r(b)),
                 },
+                Node::Call(Func::Tanh, a) => Op::Tanh(r(a)),
                 Node::Call(f, a) => Op::Call(f, r(a)),
                 Node::Min(a, b) => Op::Min(r(a), r(b)),
                 Node::Max(a, b) => Op::Max(r(a), r(b)),
@@ -254,6 +260,7 @@ impl Tape {
                 Op::Powi(a, n) => v(a).powi(n),
                 Op::Powf(a, b) => v(a).powf(v(b)),
                 Op::Call(f, a) => f.apply(v(a)),
+                Op::Tanh(a) => crate::math::tanh(v(a)),
                 Op::Min(a, b) => v(a).min(v(b)),
                 Op::Max(a, b) => v(a).max(v(b)),
                 Op::Compare(c, a, b) => f64::from(u8::from(c.holds(v(a), v(b)))),

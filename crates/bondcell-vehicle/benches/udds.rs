@@ -4,12 +4,29 @@
 //! in the same process. Targets: ≤ 1.2 ms per run; the compiled model
 //! within 1.5× of the hand-written loop.
 //!
+//! The baseline is what a competent hand-writer would write for these
+//! equations: fixed-size arrays, everything inlined, and the same `tanh`
+//! as the compiled model ([`bondcell_sim::math::tanh`], which both the
+//! interpreter and the native code use instead of libm's): a faster
+//! function on one side only would flatter the ratio. The compiled model
+//! hoists nothing out of the stages, so neither does the loop. What the
+//! model run does beyond the loop is part of the product: it locates the
+//! state events of its switching functions (engine idle and top speed),
+//! records a trace at 1 Hz, keeps the controller's decision log and
+//! computes the summary (energies, SAE J2951, EPA tolerance) at the end.
+//!
+//! The models run interleaved with the loop (median of 15 pairs), so that
+//! the ratio sees the same machine. A last line times the loop's RK4
+//! alone, the controller's commands recorded and replayed: the cost of
+//! the right-hand sides, the floor of any run of these equations this way.
+//!
 //! Run with `cargo bench -p bondcell-vehicle --bench udds`.
 
 use std::hint::black_box;
 use std::time::Instant;
 
 use bondcell_cycles::{DriveCycle, StandardCycle};
+use bondcell_sim::math::tanh;
 use bondcell_sim::{Controller, Method};
 use bondcell_vehicle::{HevController, RunOptions, Vehicle, VehicleModel, STANDSTILL_SPEED};
 
@@ -32,9 +49,9 @@ fn rates(v: &Vehicle, x: &[f64; N_STATES], u: &[f64; 5], dx: &mut [f64; N_STATES
     };
     let t_em = u[1].max(-v.motor.max_generating).min(v.motor.max_motoring);
     let t_brake =
-        u[2].max(0.0).min(v.max_brake_torque) * (w_w / bondcell_vehicle::BRAKE_FADE_SPEED).tanh();
+        u[2].max(0.0).min(v.max_brake_torque) * tanh(w_w / bondcell_vehicle::BRAKE_FADE_SPEED);
     let f_tyre = ((t_ice + t_em) * ratio - t_brake) / v.wheel_radius;
-    let f_roll = a * (speed / STANDSTILL_SPEED).tanh() + b * speed;
+    let f_roll = a * tanh(speed / STANDSTILL_SPEED) + b * speed;
     let f_aero = c * speed * speed.abs();
     let f_slope = v.mass * v.gravity * u[4].atan().sin();
     dx[0] = f_tyre - f_roll - f_aero - f_slope;
@@ -71,8 +88,42 @@ fn interp(x: &[f64], y: &[f64], v: f64) -> f64 {
     y[y.len() - 1]
 }
 
-/// The hand-written run: returns the final state.
-fn by_hand(v: &Vehicle, model: &VehicleModel, cycle: &DriveCycle) -> [f64; N_STATES] {
+/// One classic RK4 step with the inputs held.
+#[inline(always)]
+fn rk4_step(v: &Vehicle, x: &mut [f64; N_STATES], u: &[f64; 5], h: f64) {
+    let (mut k1, mut k2, mut k3, mut k4) = (
+        [0.0; N_STATES],
+        [0.0; N_STATES],
+        [0.0; N_STATES],
+        [0.0; N_STATES],
+    );
+    rates(v, x, u, &mut k1);
+    let mut tmp = [0.0; N_STATES];
+    for i in 0..N_STATES {
+        tmp[i] = x[i] + 0.5 * h * k1[i];
+    }
+    rates(v, &tmp, u, &mut k2);
+    for i in 0..N_STATES {
+        tmp[i] = x[i] + 0.5 * h * k2[i];
+    }
+    rates(v, &tmp, u, &mut k3);
+    for i in 0..N_STATES {
+        tmp[i] = x[i] + h * k3[i];
+    }
+    rates(v, &tmp, u, &mut k4);
+    for i in 0..N_STATES {
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+}
+
+/// The hand-written run: returns the final state, and the inputs of each
+/// step into `record` if given.
+fn by_hand(
+    v: &Vehicle,
+    model: &VehicleModel,
+    cycle: &DriveCycle,
+    mut record: Option<&mut Vec<[f64; 5]>>,
+) -> [f64; N_STATES] {
     let h = 0.1;
     let mut ctl =
         HevController::new(v, cycle, h, Default::default(), model.plant()).expect("controller");
@@ -81,12 +132,6 @@ fn by_hand(v: &Vehicle, model: &VehicleModel, cycle: &DriveCycle) -> [f64; N_STA
     let mut u = [0.0, 0.0, 0.0, v.gears[0], 0.0];
     let mut y = vec![0.0; model.plant().output_names().len()];
     let steps = (cycle.duration_s() / h).round() as usize;
-    let (mut k1, mut k2, mut k3, mut k4) = (
-        [0.0; N_STATES],
-        [0.0; N_STATES],
-        [0.0; N_STATES],
-        [0.0; N_STATES],
-    );
     for k in 0..steps {
         let t = k as f64 * h;
         let speed = x[0] / v.mass;
@@ -94,37 +139,44 @@ fn by_hand(v: &Vehicle, model: &VehicleModel, cycle: &DriveCycle) -> [f64; N_STA
         y[1] = speed / v.wheel_radius * u[3] * v.final_drive;
         y[2] = x[1] / v.battery.capacity_c();
         ctl.update(t, &y, &mut u);
-        rates(v, &x, &u, &mut k1);
-        let mut tmp = [0.0; N_STATES];
-        for i in 0..N_STATES {
-            tmp[i] = x[i] + 0.5 * h * k1[i];
+        if let Some(r) = record.as_deref_mut() {
+            r.push(u);
         }
-        rates(v, &tmp, &u, &mut k2);
-        for i in 0..N_STATES {
-            tmp[i] = x[i] + 0.5 * h * k2[i];
-        }
-        rates(v, &tmp, &u, &mut k3);
-        for i in 0..N_STATES {
-            tmp[i] = x[i] + h * k3[i];
-        }
-        rates(v, &tmp, &u, &mut k4);
-        for i in 0..N_STATES {
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
+        rk4_step(v, &mut x, &u, h);
     }
     x
 }
 
-fn median_ms(mut f: impl FnMut()) -> f64 {
-    let mut t: Vec<f64> = (0..7)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[3]
+/// The hand-written RK4 alone, with recorded inputs: no controller.
+fn replay(v: &Vehicle, inputs: &[[f64; 5]]) -> [f64; N_STATES] {
+    let mut x = [0.0; N_STATES];
+    x[1] = v.battery.initial_soc * v.battery.capacity_c();
+    for u in inputs {
+        rk4_step(v, &mut x, u, 0.1);
+    }
+    x
+}
+
+fn ms(f: impl FnOnce()) -> f64 {
+    let s = Instant::now();
+    f();
+    s.elapsed().as_secs_f64() * 1e3
+}
+
+/// Medians of `rounds` runs of each of `fs`, taken in turns.
+fn interleaved_medians<const N: usize>(rounds: usize, fs: &mut [&mut dyn FnMut(); N]) -> [f64; N] {
+    let mut t = vec![Vec::with_capacity(rounds); N];
+    for _ in 0..rounds {
+        for (f, t) in fs.iter_mut().zip(&mut t) {
+            t.push(ms(&mut **f));
+        }
+    }
+    let mut out = [0.0; N];
+    for (o, t) in out.iter_mut().zip(&mut t) {
+        t.sort_by(f64::total_cmp);
+        *o = t[t.len() / 2];
+    }
+    out
 }
 
 fn main() {
@@ -144,7 +196,7 @@ fn main() {
     };
     // Same answers first: the compiled run and the hand-written loop.
     let run = model.run(&cycle, &rk4).expect("runs");
-    let hand = by_hand(&v, &model, &cycle);
+    let hand = by_hand(&v, &model, &cycle, None);
     let last = run.trace.rows.last().expect("rows");
     let names = &run.trace.names;
     for (i, name) in [
@@ -168,28 +220,44 @@ fn main() {
             "{name}: compiled {a} vs by hand {b}"
         );
     }
+    // The loop's inputs, replayed without the controller, give its state.
+    let mut inputs = Vec::new();
+    by_hand(&v, &model, &cycle, Some(&mut inputs));
+    assert_eq!(replay(&v, &inputs), hand, "the replay is the loop");
     let quick = std::env::args().any(|a| a == "--test");
     if quick {
         return;
     }
-    let compiled = median_ms(|| {
-        black_box(model.run(&cycle, &rk4).expect("runs"));
-    });
-    let native_ms = median_ms(|| {
-        black_box(native.run(&cycle, &rk4).expect("runs"));
-    });
     let native_run = native.run(&cycle, &rk4).expect("runs");
     assert_eq!(
         native_run.trace.rows, run.trace.rows,
         "native and interpreted runs must agree bit for bit"
     );
-    let hand_ms = median_ms(|| {
-        black_box(by_hand(&v, &model, &cycle));
-    });
-    let accurate = median_ms(|| {
-        black_box(model.run(&cycle, &RunOptions::default()).expect("runs"));
-    });
-    println!("UDDS (1369 s), driver and powertrain controller at 10 Hz, median of 7:");
+    let [compiled, native_ms, hand_ms, replay_ms] = interleaved_medians(
+        15,
+        &mut [
+            &mut || {
+                black_box(model.run(&cycle, &rk4).expect("runs"));
+            },
+            &mut || {
+                black_box(native.run(&cycle, &rk4).expect("runs"));
+            },
+            &mut || {
+                black_box(by_hand(&v, &model, &cycle, None));
+            },
+            &mut || {
+                black_box(replay(&v, black_box(&inputs)));
+            },
+        ],
+    );
+    let [accurate] = interleaved_medians(
+        7,
+        &mut [&mut || {
+            black_box(model.run(&cycle, &RunOptions::default()).expect("runs"));
+        }],
+    );
+    let steps = inputs.len() as f64;
+    println!("UDDS (1369 s), driver and powertrain controller at 10 Hz, median of 15 interleaved:");
     println!("  interpreted model, RK4 h = 0.1 s (one step per sample): {compiled:8.2} ms  ({:.0}× real time)", 1369.0 / compiled * 1e3);
     println!("  native model, same settings:                             {native_ms:8.2} ms  ({:.0}× real time)", 1369.0 / native_ms * 1e3);
     println!("  hand-written loop, same equations and controller:        {hand_ms:8.2} ms");
@@ -201,6 +269,14 @@ fn main() {
         "  ratio native / hand-written:                             {:8.2}",
         native_ms / hand_ms
     );
+    println!(
+        "  state events located: {} in {} steps",
+        native_run.summary.events, native_run.summary.steps
+    );
     println!("  compiled model, Dormand-Prince rtol 1e-9, h ≤ 0.1 s:   {accurate:8.2} ms");
+    println!(
+        "  the loop's RK4 alone, inputs replayed (no controller):  {replay_ms:8.2} ms  ({:.1} ns per right-hand side)",
+        replay_ms * 1e6 / (4.0 * steps)
+    );
     println!("  target ≤ 1.2 ms per run; FASTSim 3.1.0's HEV on UDDS was measured at 48 ms here (not rerun): {:.1}× faster (native)", 48.0 / native_ms);
 }

@@ -23,7 +23,7 @@
 //!   the rest.
 
 use bondcell_blocks::{AntiWindup, GearConfig, GearSchedule, Pi, PiConfig};
-use bondcell_cycles::DriveCycle;
+use bondcell_cycles::{CycleCursor, DriveCycle};
 use bondcell_sim::Controller;
 
 use crate::params::Vehicle;
@@ -128,6 +128,11 @@ pub struct HevController {
     driver: Pi,
     gears: GearSchedule<5>,
     wiring: Wiring,
+    /// The outputs read: speed, engine speed, state of charge.
+    reads: [usize; 3],
+    /// Where the look-ups of the cycle at `t`, `t + T` and `t + T/2` were
+    /// left: the next sample starts its search there.
+    cursors: [CycleCursor; 3],
     log: Vec<Decision>,
 }
 
@@ -159,6 +164,10 @@ impl HevController {
             ..GearConfig::paper()
         };
         let gears = GearSchedule::new(gear_cfg, period).map_err(|e| format!("gears: {e}"))?;
+        // One decision per sample over the cycle (and one at its end): the
+        // log grows without reallocating during a run.
+        let samples = (cycle.duration_s() / period).ceil() + 2.0;
+        let capacity = if samples < 1e7 { samples as usize } else { 0 };
         Ok(HevController {
             vehicle: vehicle.clone(),
             cycle: cycle.clone(),
@@ -167,13 +176,20 @@ impl HevController {
             driver,
             gears,
             wiring,
-            log: Vec::new(),
+            reads: [wiring.speed, wiring.engine_speed, wiring.soc],
+            cursors: [CycleCursor::default(); 3],
+            log: Vec::with_capacity(capacity),
         })
     }
 
     /// The decisions taken so far, one per sample.
     pub fn log(&self) -> &[Decision] {
         &self.log
+    }
+
+    /// The decisions taken so far, moved out (the log starts again empty).
+    pub fn take_log(&mut self) -> Vec<Decision> {
+        std::mem::take(&mut self.log)
     }
 
     /// Split a wheel-torque demand among ICE, EM and brakes at engine speed
@@ -228,17 +244,22 @@ impl Controller for HevController {
         self.period
     }
 
+    fn reads(&self) -> Option<&[usize]> {
+        Some(&self.reads)
+    }
+
     fn update(&mut self, t: f64, y: &[f64], u: &mut [f64]) {
         let w = self.wiring;
         let (speed, w_e, soc) = (y[w.speed], y[w.engine_speed], y[w.soc]);
         let v = &self.vehicle;
         let ts = self.period;
-        let target = self.cycle.speed_at(t);
-        let next = self.cycle.speed_at(t + ts);
+        let [now, ahead, halfway] = &mut self.cursors;
+        let target = self.cycle.speed_at_cursor(t, now);
+        let next = self.cycle.speed_at_cursor(t + ts, ahead);
         // The grade the driver knows of: the cycle's or a constant one; a
         // grade by distance is left to the PI's integral.
         let grade = match &v.grade {
-            crate::params::Grade::FromCycle => self.cycle.grade_at(t + 0.5 * ts),
+            crate::params::Grade::FromCycle => self.cycle.grade_at_cursor(t + 0.5 * ts, halfway),
             crate::params::Grade::Constant(x) => *x,
             crate::params::Grade::Profile { .. } => 0.0,
         };

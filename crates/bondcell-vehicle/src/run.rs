@@ -234,7 +234,11 @@ impl VehicleModel {
         let sys = bondcell_equations::derive(&graph)?;
         let mut outputs: Vec<&str> = MEASURED.to_vec();
         outputs.extend(LOGGED);
-        let mut builder = Plant::builder(&sys).outputs(&outputs).backend(backend);
+        // The controller reads the measured outputs alone at its samples.
+        let mut builder = Plant::builder(&sys)
+            .outputs(&outputs)
+            .sampled_outputs(&MEASURED)
+            .backend(backend);
         for (state, power) in METERS {
             builder = builder.integrate(state, power);
         }
@@ -285,17 +289,18 @@ impl VehicleModel {
         .map_err(VehicleError::Settings)?;
         let mut sim = Simulation::new(plant, options.method, 0.0, &x0)?;
         let trace = sim.run(cycle.duration_s(), options.dt_out, &mut [&mut controller])?;
+        let decisions = controller.take_log();
         let summary = summarise(
             vehicle,
             cycle,
             &trace,
-            controller.log(),
+            &decisions,
             sim.stats().accepted,
             sim.events(),
         );
         Ok(VehicleRun {
             trace,
-            decisions: controller.log().to_vec(),
+            decisions,
             summary,
         })
     }
@@ -319,8 +324,13 @@ fn summarise(
     events: u64,
 ) -> Summary {
     let col = |n: &str| trace.column(n).unwrap_or_default();
-    let last = |n: &str| col(n).last().copied().unwrap_or(0.0);
-    let first = |n: &str| col(n).first().copied().unwrap_or(0.0);
+    // One value of a column, without copying the column.
+    let at = |n: &str, row: Option<&Vec<f64>>| {
+        let i = trace.names.iter().position(|m| m == n);
+        i.zip(row).map_or(0.0, |(i, r)| r[i])
+    };
+    let last = |n: &str| at(n, trace.rows.last());
+    let first = |n: &str| at(n, trace.rows.first());
     let v = col("v_vehicle");
     let m = vehicle.mass;
     let kinetic = 0.5
@@ -362,10 +372,11 @@ fn summarise(
         .zip(v.windows(2))
         .map(|(tt, vv)| 0.5 * (vv[0] + vv[1]) * (tt[1] - tt[0]))
         .sum();
+    let mut cursor = bondcell_cycles::CycleCursor::default();
     let max_err = t
         .iter()
         .zip(&v)
-        .map(|(&tk, &vk)| (vk - cycle.speed_at(tk)).abs() * 3.6)
+        .map(|(&tk, &vk)| (vk - cycle.speed_at_cursor(tk, &mut cursor)).abs() * 3.6)
         .fold(0.0, f64::max);
     let (tice, we) = (col("ICE.e"), col("ICE.f"));
     let within = tice.iter().zip(&we).all(|(&tq, &w)| {

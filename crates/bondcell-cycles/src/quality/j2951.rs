@@ -233,8 +233,10 @@ impl J2951 {
     /// Two passes of the 5-point centred moving average, then the
     /// standstill threshold.
     fn smooth(&self, mut v: Vec<f64>) -> Vec<f64> {
+        let mut pass = vec![0.0; v.len()];
         for _ in 0..J2951_SMOOTHING_PASSES {
-            v = moving_average(&v, self.edges);
+            moving_average(&v, self.edges, &mut pass);
+            std::mem::swap(&mut v, &mut pass);
         }
         for x in &mut v {
             if *x <= self.standstill_mps {
@@ -280,20 +282,33 @@ fn rating(driven: f64, target: f64) -> f64 {
 }
 
 /// One pass of the centred moving average of [`J2951_SMOOTHING_WINDOW`]
-/// samples.
-fn moving_average(x: &[f64], edges: SmoothingEdges) -> Vec<f64> {
-    let half = J2951_SMOOTHING_WINDOW / 2;
+/// samples, into `out` (as long as `x`). Each window is summed left to
+/// right and divided by its length.
+fn moving_average(x: &[f64], edges: SmoothingEdges, out: &mut [f64]) {
+    const W: usize = J2951_SMOOTHING_WINDOW;
+    // The sum of a full window below is written out for five samples.
+    const _: () = assert!(W == 5);
+    let half = W / 2;
     let n = x.len();
-    (0..n)
-        .map(|i| {
-            let r = half.min(i).min(n - 1 - i);
-            if r < half && edges == SmoothingEdges::Zero {
-                return 0.0;
-            }
+    debug_assert_eq!(out.len(), n);
+    // The full windows: a loop without bounds checks or branches, which the
+    // compiler vectorises (lanes are samples; each still adds in order).
+    if n >= W {
+        for (o, w) in out[half..n - half].iter_mut().zip(x.windows(W)) {
+            *o = (w[0] + w[1] + w[2] + w[3] + w[4]) / W as f64;
+        }
+    }
+    // The ends, where the window does not fit.
+    for i in (0..half.min(n)).chain(n.saturating_sub(half).max(half.min(n))..n) {
+        let r = half.min(i).min(n - 1 - i);
+        out[i] = if r < half && edges == SmoothingEdges::Zero {
+            0.0
+        } else {
             let window = &x[i - r..=i + r];
-            window.iter().sum::<f64>() / window.len() as f64
-        })
-        .collect()
+            let sum = window[1..].iter().fold(window[0], |a, b| a + b);
+            sum / window.len() as f64
+        };
+    }
 }
 
 /// The sums J2951 forms over one smoothed 10 Hz trace.
@@ -420,5 +435,49 @@ impl fmt::Display for DriveQuality {
             100.0 * self.dr,
             100.0 * self.eer
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The moving average as first written: each window summed by
+    /// `Iterator::sum` and divided by its length.
+    fn reference(x: &[f64], edges: SmoothingEdges) -> Vec<f64> {
+        let half = J2951_SMOOTHING_WINDOW / 2;
+        let n = x.len();
+        (0..n)
+            .map(|i| {
+                let r = half.min(i).min(n - 1 - i);
+                if r < half && edges == SmoothingEdges::Zero {
+                    return 0.0;
+                }
+                let window = &x[i - r..=i + r];
+                window.iter().fold(-0.0, |a, b| a + b) / window.len() as f64
+            })
+            .collect()
+    }
+
+    #[test]
+    fn moving_average_gives_the_bits_of_the_reference() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 30.0 - 1.0
+        };
+        for n in 0..40 {
+            let x: Vec<f64> = (0..n).map(|_| next()).collect();
+            for edges in [SmoothingEdges::Zero, SmoothingEdges::Shrink] {
+                let mut out = vec![f64::NAN; n];
+                moving_average(&x, edges, &mut out);
+                let want = reference(&x, edges);
+                for (a, b) in out.iter().zip(&want) {
+                    assert_eq!(a.to_bits(), b.to_bits(), "n = {n}, {edges:?}");
+                }
+            }
+        }
     }
 }

@@ -14,7 +14,7 @@ use std::fmt::Write;
 use bondcell_expr::{Cmp, ExprId, ExprPool, FastMap, Func, Node, Symbol, Table, TableId};
 
 /// Bump when the generated code changes meaning: it is part of the cache key.
-pub(crate) const CODEGEN_VERSION: u64 = 1;
+pub(crate) const CODEGEN_VERSION: u64 = 2;
 
 /// From this many constant outputs on, a function copies them from a
 /// static array.
@@ -70,6 +70,8 @@ pub(crate) struct Module<'p> {
     sources: FastMap<Symbol, String>,
     tables: Vec<TableId>,
     table_index: FastMap<TableId, usize>,
+    /// Some function calls `tanh`: the source needs `bc_tanh`.
+    uses_tanh: bool,
     bodies: String,
 }
 
@@ -80,6 +82,7 @@ impl<'p> Module<'p> {
             sources: var_sources(vars, sizes),
             tables: Vec::new(),
             table_index: FastMap::default(),
+            uses_tanh: false,
             bodies: String::new(),
         }
     }
@@ -154,13 +157,15 @@ impl<'p> Module<'p> {
                     _ => format!("pow({}, {})", n(a), n(b)),
                 },
                 Node::Call(f, a) => {
+                    self.uses_tanh |= f == Func::Tanh;
                     let name = match f {
                         Func::Sqrt => "sqrt",
                         Func::Sin => "sin",
                         Func::Cos => "cos",
                         Func::Tan => "tan",
                         Func::Atan => "atan",
-                        Func::Tanh => "tanh",
+                        // The interpreter's, not libm's (`crate::math`).
+                        Func::Tanh => "bc_tanh",
                         Func::Exp => "exp",
                         Func::Ln => "log",
                         Func::Abs => "fabs",
@@ -224,6 +229,9 @@ impl<'p> Module<'p> {
         let mut s = String::with_capacity(self.bodies.len() + 4096);
         s.push_str(header);
         s.push_str(PRELUDE);
+        if self.uses_tanh {
+            s.push_str(&crate::math::c_source());
+        }
         if !self.tables.is_empty() {
             s.push_str(TABLE_HELPERS);
             for (k, &t) in self.tables.iter().enumerate() {
@@ -322,11 +330,13 @@ static inline double bc_sign(double a)
 }
 "#;
 
-/// `bondcell_expr::Table::value` and `slope`, statement for statement.
+/// `bondcell_expr::Table::value` and `slope`, statement for statement;
+/// `inline`, so that a kernel does not spill every live value around a call
+/// (all vector registers are caller-saved on x86-64).
 const TABLE_HELPERS: &str = r#"
 /* Segment i of [x[i], x[i+1]] holding v, clamped: the partition point of
    x[k] <= v, less one, within 0..n-2. */
-static size_t bc_segment(const double *x, size_t n, double v)
+static inline size_t bc_segment(const double *x, size_t n, double v)
 {
     size_t lo = 0, hi = n, i;
     if (n < 2 || v <= x[0])
@@ -344,7 +354,7 @@ static size_t bc_segment(const double *x, size_t n, double v)
     return i < n - 2 ? i : n - 2;
 }
 
-static double bc_table_value(const double *x, const double *y, size_t n, double v)
+static inline double bc_table_value(const double *x, const double *y, size_t n, double v)
 {
     size_t i;
     double s;
@@ -359,7 +369,7 @@ static double bc_table_value(const double *x, const double *y, size_t n, double 
     return y[i] + s * (y[i + 1] - y[i]);
 }
 
-static double bc_table_slope(const double *x, const double *y, size_t n, double v)
+static inline double bc_table_slope(const double *x, const double *y, size_t n, double v)
 {
     size_t i;
     if (n < 2 || v < x[0] || v > x[n - 1])
