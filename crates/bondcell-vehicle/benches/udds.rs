@@ -147,6 +147,44 @@ fn by_hand(
     x
 }
 
+/// The paper's equations alone (Fig. 3 with Table I: the car's momentum
+/// under ICE, EM, brakes and road; no battery, no energy meters), RK4 with
+/// the recorded inputs: what the "0.8 ms by hand" measures.
+fn replay_paper(v: &Vehicle, inputs: &[[f64; 5]]) -> f64 {
+    let (a, b, c) = v.road.coefficients(v.mass, v.gravity);
+    let e = &v.engine;
+    let rate = |p: f64, u: &[f64; 5]| {
+        let speed = p / v.mass;
+        let w_w = speed / v.wheel_radius;
+        let ratio = u[3] * v.final_drive;
+        let w_e = w_w * ratio;
+        let t_ice = if w_e >= e.idle_speed && w_e <= e.max_speed {
+            u[0].max(0.0)
+                .min((e.max_torque * (1.0 - e.curve * (w_e - e.peak_speed).powi(2))).max(0.0))
+        } else {
+            0.0
+        };
+        let t_em = u[1].max(-v.motor.max_generating).min(v.motor.max_motoring);
+        let t_brake =
+            u[2].max(0.0).min(v.max_brake_torque) * tanh(w_w / bondcell_vehicle::BRAKE_FADE_SPEED);
+        let f_tyre = ((t_ice + t_em) * ratio - t_brake) / v.wheel_radius;
+        f_tyre
+            - (a * tanh(speed / STANDSTILL_SPEED) + b * speed)
+            - c * speed * speed.abs()
+            - v.mass * v.gravity * u[4].atan().sin()
+    };
+    let h = 0.1;
+    let mut p = 0.0;
+    for u in inputs {
+        let k1 = rate(p, u);
+        let k2 = rate(p + 0.5 * h * k1, u);
+        let k3 = rate(p + 0.5 * h * k2, u);
+        let k4 = rate(p + h * k3, u);
+        p += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    p
+}
+
 /// The hand-written RK4 alone, with recorded inputs: no controller.
 fn replay(v: &Vehicle, inputs: &[[f64; 5]]) -> [f64; N_STATES] {
     let mut x = [0.0; N_STATES];
@@ -233,7 +271,7 @@ fn main() {
         native_run.trace.rows, run.trace.rows,
         "native and interpreted runs must agree bit for bit"
     );
-    let [compiled, native_ms, hand_ms, replay_ms] = interleaved_medians(
+    let [compiled, native_ms, hand_ms, replay_ms, paper_ms] = interleaved_medians(
         15,
         &mut [
             &mut || {
@@ -247,6 +285,9 @@ fn main() {
             },
             &mut || {
                 black_box(replay(&v, black_box(&inputs)));
+            },
+            &mut || {
+                black_box(replay_paper(&v, black_box(&inputs)));
             },
         ],
     );
@@ -277,6 +318,10 @@ fn main() {
     println!(
         "  the loop's RK4 alone, inputs replayed (no controller):  {replay_ms:8.2} ms  ({:.1} ns per right-hand side)",
         replay_ms * 1e6 / (4.0 * steps)
+    );
+    println!(
+        "  the paper's equations alone (car momentum; no battery, no meters), replayed: {paper_ms:8.2} ms  ({:.1} ns per right-hand side)",
+        paper_ms * 1e6 / (4.0 * steps)
     );
     println!("  target ≤ 1.2 ms per run; FASTSim 3.1.0's HEV on UDDS was measured at 48 ms here (not rerun): {:.1}× faster (native)", 48.0 / native_ms);
 }
