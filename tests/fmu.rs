@@ -142,8 +142,7 @@ fn fmpy_validates_and_simulates_the_reference_and_road_models_like_bondcell_simu
         std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("models/reference"))
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            // Sampled signals are not exported (refused by their own test).
-            .filter(|n| n.ends_with(".bg") && n != "sampled_cruise.bg")
+            .filter(|n| n.ends_with(".bg"))
             .collect();
     files.sort();
     assert!(files.len() >= 7, "{files:?}");
@@ -151,7 +150,7 @@ fn fmpy_validates_and_simulates_the_reference_and_road_models_like_bondcell_simu
         let file: &'static str = Box::leak(format!("models/reference/{f}").into_boxed_str());
         let inputs: &'static [(&'static str, f64)] = match f.as_str() {
             "inertia_emulation.bg" => &[("T_pwt", 150.0)],
-            "pi_cruise.bg" => &[("r", 1.0)],
+            "pi_cruise.bg" | "sampled_cruise.bg" => &[("r", 1.0)],
             _ => &[],
         };
         cases.push(Case {
@@ -182,6 +181,15 @@ fn fmpy_validates_and_simulates_the_reference_and_road_models_like_bondcell_simu
         file: "models/reference/inertia_emulation.bg",
         inputs: &[("T_pwt", 150.0)],
         set: &[("M", 1600.0)],
+        t_end: 10.0,
+        dt: 0.05,
+    });
+    // A sampling period set at run time that the communication steps do
+    // not divide: the time events (ME) and the split steps (CS) follow it.
+    cases.push(Case {
+        file: "models/reference/sampled_cruise.bg",
+        inputs: &[("r", 1.0)],
+        set: &[("Ts", 0.13)],
         t_end: 10.0,
         dt: 0.05,
     });

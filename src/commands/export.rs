@@ -170,13 +170,21 @@ fn fmu(file: &std::path::Path, out: &std::path::Path, kind: &str, substep: Optio
     };
     let plural = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
     println!(
-        "{}: FMI 2.0 {interfaces} FMU `{}`: {}, {}; outputs: {}, {}; {} bond variables as locals; {}, {}{}",
+        "{}: FMI 2.0 {interfaces} FMU `{}`: {}, {}; outputs: {}, {}{}; {} bond variables as locals; {}, {}{}",
         out.display(),
         fmu.sources.model_identifier,
         plural(l.params.len(), "parameter"),
         plural(l.inputs.len(), "input"),
         plural(l.states.len(), "state"),
         plural(l.n_signals, "signal"),
+        if l.sampled.is_empty() {
+            String::new()
+        } else {
+            format!(
+                ", {} (discrete, time events)",
+                plural(l.sampled.len(), "sampled signal")
+            )
+        },
         l.outputs.len() - l.n_signals,
         plural(l.switching.len(), "event indicator"),
         plural(l.blocks.len(), "Newton loop"),

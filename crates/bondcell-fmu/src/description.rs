@@ -158,6 +158,7 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
     unit_names.extend(layout.params.iter().filter_map(|p| p.var.unit.as_deref()));
     unit_names.extend(layout.inputs.iter().filter_map(|i| i.unit.as_deref()));
     unit_names.extend(layout.outputs.iter().filter_map(|o| o.unit.as_deref()));
+    unit_names.extend(layout.sampled.iter().filter_map(|x| x.var.unit.as_deref()));
     if vrs.substep.is_some() {
         unit_names.insert("s");
     }
@@ -330,12 +331,25 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
             unit(&o.unit),
         );
     }
+    for x in &layout.sampled {
+        var(
+            &mut w,
+            &x.var.name,
+            &x.var.description,
+            &[
+                ("causality", "output"),
+                ("variability", "discrete"),
+                ("initial", "calculated"),
+            ],
+            unit(&x.var.unit),
+        );
+    }
     debug_assert_eq!(vr, vrs.end);
     w.close();
 
     // Model structure.
     w.open("ModelStructure", &[]);
-    let n_out = layout.states.len() + layout.n_signals;
+    let n_out = layout.states.len() + layout.n_signals + layout.sampled.len();
     if n_out > 0 {
         w.open("Outputs", &[]);
         for k in 0..layout.states.len() {
@@ -356,6 +370,14 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
                 ],
             );
         }
+        // A held value changes at samples only, from whatever the sample
+        // reads: no dependencies given (it depends on all knowns).
+        for k in 0..layout.sampled.len() {
+            w.empty(
+                "Unknown",
+                &[("index", Indices::of(vrs.held + k).to_string())],
+            );
+        }
         w.close();
     }
     if !layout.states.is_empty() {
@@ -372,32 +394,35 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
         w.close();
     }
     // Initial unknowns, by ascending index: calculated parameters, the
-    // derivatives, the signals; they depend on inputs, states and
-    // parameters (all `exact`).
-    let mut initial: Vec<(usize, String)> = Vec::new();
+    // derivatives, the signals, the held values; they depend on inputs,
+    // states and parameters (all `exact`). What reads a held value depends
+    // on whatever its first sample read: no list (all knowns).
+    let initial_deps = |d: &Deps| (!d.held).then(|| ix.list(d, true));
+    let mut initial: Vec<(usize, Option<String>)> = Vec::new();
     for (c, &(i, _)) in layout.calculated.iter().enumerate() {
-        initial.push((ix.param(i), ix.list(&layout.calculated_deps[c], true)));
+        initial.push((ix.param(i), initial_deps(&layout.calculated_deps[c])));
     }
     for k in 0..layout.states.len() {
-        initial.push((
-            Indices::of(vrs.der + k),
-            ix.list(&layout.rate_deps[k], true),
-        ));
+        initial.push((Indices::of(vrs.der + k), initial_deps(&layout.rate_deps[k])));
     }
     for k in 0..layout.n_signals {
         initial.push((
             Indices::of(vrs.out + k),
-            ix.list(&layout.output_deps[k], true),
+            initial_deps(&layout.output_deps[k]),
         ));
+    }
+    for k in 0..layout.sampled.len() {
+        initial.push((Indices::of(vrs.held + k), None));
     }
     initial.sort();
     if !initial.is_empty() {
         w.open("InitialUnknowns", &[]);
         for (index, deps) in initial {
-            w.empty(
-                "Unknown",
-                &[("index", index.to_string()), ("dependencies", deps)],
-            );
+            let mut attrs = vec![("index", index.to_string())];
+            if let Some(d) = deps {
+                attrs.push(("dependencies", d));
+            }
+            w.empty("Unknown", &attrs);
         }
         w.close();
     }

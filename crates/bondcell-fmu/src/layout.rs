@@ -58,6 +58,10 @@ pub struct Deps {
     /// Parameter indices (independent ones only: calculated ones are
     /// expanded).
     pub params: BTreeSet<usize>,
+    /// Whether it reads a sampled signal's held value (constant between
+    /// samples, so no continuous-time dependency; at initialization it
+    /// depends on whatever the sample read).
+    pub held: bool,
 }
 
 impl Deps {
@@ -65,7 +69,19 @@ impl Deps {
         self.states.extend(&o.states);
         self.inputs.extend(&o.inputs);
         self.params.extend(&o.params);
+        self.held |= o.held;
     }
+}
+
+/// A sampled signal, `sample(value, period, start)`: a discrete FMI output
+/// held in the kernels' input segment after the inputs, taken at time
+/// events (Model Exchange) or inside `fmi2DoStep` (Co-Simulation).
+#[derive(Clone, Debug)]
+pub struct SampledVar {
+    /// Name, unit, description.
+    pub var: Var,
+    /// What each sample takes.
+    pub value: ExprId,
 }
 
 /// A nonlinear loop left to Newton at run time.
@@ -85,6 +101,7 @@ pub struct Block {
 enum Cat {
     State(usize),
     Input(usize),
+    Held,
     Param(usize),
     Time,
     Tear(usize),
@@ -95,7 +112,8 @@ enum Cat {
 pub struct Layout {
     /// The equation system's pool, with the nodes this module added.
     pub pool: ExprPool,
-    /// `x | u | w` in order, for [`bondcell_sim::NativeModule::new`].
+    /// `x | u | w` in order, for [`bondcell_sim::NativeModule::new`];
+    /// `u` is the inputs, then the held values of the sampled signals.
     pub vars: Vec<Symbol>,
     /// Lengths of `x`, `u`, `w`.
     pub sizes: [usize; 3],
@@ -103,6 +121,11 @@ pub struct Layout {
     pub states: Vec<StateVar>,
     /// The inputs.
     pub inputs: Vec<Var>,
+    /// The sampled signals, in sampling order.
+    pub sampled: Vec<SampledVar>,
+    /// Their periods, then their starts, as expressions of the parameters
+    /// (one kernel, evaluated at initialization).
+    pub sample_timing: Vec<ExprId>,
     /// Every parameter, in dependency order.
     pub params: Vec<ParamVar>,
     /// Signals (named, FMI outputs) then bond efforts and flows (locals).
@@ -158,9 +181,9 @@ impl Layout {
 
     /// Lay out an equation system derived from `model`.
     pub fn from_system(model: &Model, sys: &EquationSystem) -> Result<Layout, ExportError> {
-        if let Some(x) = sys.sampled.first() {
+        if let (Some(x), false) = (sys.sampled.first(), sys.implicit.is_empty()) {
             return Err(ExportError::Model(format!(
-                "signal `{}` is sampled (`sample(…)`): sampled signals need time events, which this FMI 2.0 export does not generate yet; export the continuous part and run the sampled controller in the importer, or use `bondcell simulate`",
+                "signal `{}` is sampled in a model with nonlinear algebraic loops, which the export does not support (nor does the simulator)",
                 sys.pool().symbol_name(x.symbol)
             )));
         }
@@ -315,14 +338,37 @@ impl Layout {
         let rates = sys.rates.clone();
         let switching = switching_functions(&mut pool, &rates);
 
+        let sampled: Vec<SampledVar> = sys
+            .sampled
+            .iter()
+            .map(|x| {
+                let n = name(&pool, x.symbol);
+                SampledVar {
+                    var: Var {
+                        unit: model.unit(&n).map(str::to_string),
+                        description: format!(
+                            "sampled every {} s and held: {}",
+                            pool.to_text(x.period),
+                            pool.to_text(x.value)
+                        ),
+                        name: n,
+                    },
+                    value: x.value,
+                }
+            })
+            .collect();
+        let mut sample_timing: Vec<ExprId> = sys.sampled.iter().map(|x| x.period).collect();
+        sample_timing.extend(sys.sampled.iter().map(|x| x.start));
+
         let mut vars: Vec<Symbol> = sys.states.iter().map(|s| s.symbol).collect();
         vars.extend(&sys.inputs);
+        vars.extend(sys.sampled.iter().map(|x| x.symbol));
         vars.push(sys.time);
         vars.extend(sys.parameters.iter().map(|(s, _)| *s));
         vars.extend(&tears);
         let sizes = [
             sys.states.len(),
-            sys.inputs.len(),
+            sys.inputs.len() + sys.sampled.len(),
             1 + sys.parameters.len() + tears.len(),
         ];
 
@@ -332,6 +378,9 @@ impl Layout {
         }
         for (i, &s) in sys.inputs.iter().enumerate() {
             cat.insert(s, Cat::Input(i));
+        }
+        for x in &sys.sampled {
+            cat.insert(x.symbol, Cat::Held);
         }
         cat.insert(sys.time, Cat::Time);
         for (i, &(s, _)) in sys.parameters.iter().enumerate() {
@@ -347,6 +396,8 @@ impl Layout {
         all_roots.extend(&output_roots);
         all_roots.extend(&switching);
         all_roots.extend(calculated.iter().map(|&(_, e)| e));
+        all_roots.extend(sampled.iter().map(|x| x.value));
+        all_roots.extend(&sample_timing);
         for b in &blocks {
             all_roots.extend(&b.roots);
         }
@@ -376,6 +427,7 @@ impl Layout {
                     Cat::Input(i) => {
                         d.inputs.insert(i);
                     }
+                    Cat::Held => d.held = true,
                     Cat::Param(i) => {
                         d.params.insert(i);
                     }
@@ -436,6 +488,8 @@ impl Layout {
             sizes,
             states,
             inputs,
+            sampled,
+            sample_timing,
             params,
             outputs,
             n_signals,
@@ -461,6 +515,7 @@ impl Layout {
         v.extend(self.states.iter().map(|s| s.name.clone()));
         v.extend(self.states.iter().map(|s| derivative_name(&s.name)));
         v.extend(self.outputs.iter().map(|o| o.name.clone()));
+        v.extend(self.sampled.iter().map(|x| x.var.name.clone()));
         v
     }
 

@@ -11,8 +11,16 @@
  *   bc_f2  event indicators the switching functions of the rates
  *   bc_f3  calculated parameters from the independent ones
  *   bc_f4… Newton blocks    residuals, then their Jacobian row-major
+ *   then, with sampled signals (BC_NS > 0), BC_SAMPLE_TIMING (their
+ *   periods, then their starts, from the parameters) and one kernel per
+ *   sampled value (bc_sample_kernel)
  *
- * with x the states, u the inputs and w = [t, parameters..., tears...].
+ * with x the states, u the inputs (BC_NUI of them) followed by the held
+ * values of the sampled signals, and w = [t, parameters..., tears...].
+ * A sampled signal is taken at the multiples of its period from t = 0,
+ * in declaration order (each sample sees those before it): at time
+ * events in Model Exchange, inside fmi2DoStep in Co-Simulation, and at
+ * the start time when initialization ends.
  * Parameters are read from w at every call: setting one takes effect at
  * once (calculated parameters are recomputed before the next use).
  *
@@ -136,6 +144,11 @@ typedef struct {
     double k[4][BC_LEN(BC_NX)];
     double xs[BC_LEN(BC_NX)];
     double x_step[BC_LEN(BC_NX)];
+    /* Sampled signals: periods, starts, and the index of the next sample
+       (at next_k * period). */
+    double period[BC_LEN(BC_NS)];
+    double start_s[BC_LEN(2 * BC_NS)];
+    double next_k[BC_LEN(BC_NS)];
     int params_ok, loops_ok, rates_ok, outputs_ok, events_ok;
 } bc_inst;
 
@@ -147,9 +160,11 @@ typedef struct {
     double x[BC_LEN(BC_NX)];
     double u[BC_LEN(BC_NU)];
     double w[BC_NW];
+    double period[BC_LEN(BC_NS)];
+    double next_k[BC_LEN(BC_NS)];
 } bc_saved;
 
-#define BC_STATE_MAGIC 0x62636d7530303031ull /* "bcmu0001" */
+#define BC_STATE_MAGIC 0x62636d7530303032ull /* "bcmu0002" */
 
 static void bc_log(bc_inst *c, fmi2Status status, const char *category, const char *fmt, ...)
 {
@@ -348,6 +363,63 @@ static fmi2Status bc_events(bc_inst *c)
     return fmi2OK;
 }
 
+/* ----- sampled signals ------------------------------------------------ */
+
+/* Periods and starts from the parameters; every held value at its start;
+   the first sample at or after the current time. */
+static fmi2Status bc_sample_setup(bc_inst *c)
+{
+    int j;
+    if (BC_NS == 0)
+        return fmi2OK;
+    bc_params(c);
+#if BC_NS > 0
+    BC_SAMPLE_TIMING(c->x, c->u, c->w, c->start_s);
+#endif
+    for (j = 0; j < BC_NS; j++) {
+        double p = c->start_s[j], k;
+        if (!(p > 0.0) || !isfinite(p))
+            return BC_ERR(c, "signal %s is sampled every %g s: the period must be a positive number of seconds",
+                          bc_sample_names[j], p);
+        c->period[j] = p;
+        c->u[BC_NUI + j] = c->start_s[BC_NS + j];
+        k = ceil(c->w[0] / p - 1e-9);
+        c->next_k[j] = k > 0.0 ? k : 0.0;
+    }
+    bc_invalidate(c);
+    return fmi2OK;
+}
+
+/* Take the samples due at the current time, in declaration order. */
+static fmi2Status bc_sample_due(bc_inst *c)
+{
+    int j;
+    double t = c->w[0], tol = 1e-12 * (fabs(t) > 1.0 ? fabs(t) : 1.0), v;
+    for (j = 0; j < BC_NS; j++) {
+        if (c->next_k[j] * c->period[j] > t + tol)
+            continue;
+        bc_params(c);
+        bc_sample_kernel[j](c->x, c->u, c->w, &v);
+        if (!isfinite(v))
+            return BC_ERR(c, "t = %g: the sample of %s is %g, not finite", t, bc_sample_names[j], v);
+        c->u[BC_NUI + j] = v;
+        c->next_k[j] += 1.0;
+        bc_invalidate(c);
+    }
+    return fmi2OK;
+}
+
+/* The next sample instant (HUGE_VAL without sampled signals). */
+static double bc_next_sample(const bc_inst *c)
+{
+    int j;
+    double next = HUGE_VAL;
+    for (j = 0; j < BC_NS; j++)
+        if (c->next_k[j] * c->period[j] < next)
+            next = c->next_k[j] * c->period[j];
+    return next;
+}
+
 static int bc_check(bc_inst *c, const char *fn, unsigned modes)
 {
     if (c == NULL)
@@ -480,7 +552,12 @@ BC_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     if (!bc_check(c, "fmi2ExitInitializationMode", M(BC_INIT)))
         return fmi2Error;
     bc_params(c);
-    s = bc_rates(c);
+    /* The samples due at the start are the initial discrete states. */
+    s = bc_sample_setup(c);
+    if (s == fmi2OK)
+        s = bc_sample_due(c);
+    if (s == fmi2OK)
+        s = bc_rates(c);
     if (s != fmi2OK) {
         c->mode = BC_ERROR;
         return s;
@@ -527,8 +604,10 @@ BC_EXPORT fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr
             value[i] = c->w[BC_W_PARAM + (r - BC_VR_PARAM)];
         } else if (BC_HAS_SUBSTEP && r == BC_VR_SUBSTEP) {
             value[i] = c->substep;
-        } else if (r >= BC_VR_INPUT && r < BC_VR_INPUT + BC_NU) {
+        } else if (r >= BC_VR_INPUT && r < BC_VR_INPUT + BC_NUI) {
             value[i] = c->u[r - BC_VR_INPUT];
+        } else if (r >= BC_VR_HELD && r < BC_VR_HELD + BC_NS) {
+            value[i] = c->u[BC_NUI + (r - BC_VR_HELD)];
         } else if (r >= BC_VR_STATE && r < BC_VR_STATE + BC_NX) {
             value[i] = c->x[r - BC_VR_STATE];
         } else if (r >= BC_VR_DER && r < BC_VR_DER + BC_NX) {
@@ -575,7 +654,7 @@ BC_EXPORT fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr
                 return BC_ERR(c, "fmi2SetReal: %s must be a positive number of seconds, not %g",
                               "bondcell.substep", value[i]);
             c->substep = value[i];
-        } else if (r >= BC_VR_INPUT && r < BC_VR_INPUT + BC_NU) {
+        } else if (r >= BC_VR_INPUT && r < BC_VR_INPUT + BC_NUI) {
             c->u[r - BC_VR_INPUT] = value[i];
             bc_invalidate(c);
         } else if (r >= BC_VR_STATE && r < BC_VR_STATE + BC_NX) {
@@ -658,6 +737,8 @@ static void bc_save(const bc_inst *c, bc_saved *s)
     memcpy(s->x, c->x, sizeof s->x);
     memcpy(s->u, c->u, sizeof s->u);
     memcpy(s->w, c->w, sizeof s->w);
+    memcpy(s->period, c->period, sizeof s->period);
+    memcpy(s->next_k, c->next_k, sizeof s->next_k);
 }
 
 static void bc_restore(bc_inst *c, const bc_saved *s)
@@ -668,6 +749,8 @@ static void bc_restore(bc_inst *c, const bc_saved *s)
     memcpy(c->x, s->x, sizeof c->x);
     memcpy(c->u, s->u, sizeof c->u);
     memcpy(c->w, s->w, sizeof c->w);
+    memcpy(c->period, s->period, sizeof c->period);
+    memcpy(c->next_k, s->next_k, sizeof c->next_k);
     c->params_ok = 0;
     bc_invalidate(c);
 }
@@ -804,14 +887,23 @@ BC_EXPORT fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *in
         return fmi2Error;
     if (info == NULL)
         return BC_ERR(c, "fmi2NewDiscreteStates: null pointer");
-    /* No discrete states, no time events: the switching functions only
-       mark where the rates jump, for the integrator to stop there. */
+    /* The discrete states are the held values of the sampled signals,
+       taken when due; their next instant is the next time event. The
+       switching functions only mark where the rates jump, for the
+       integrator to stop there. */
+    {
+        fmi2Status s = bc_sample_due(c);
+        if (s != fmi2OK) {
+            c->mode = BC_ERROR;
+            return s;
+        }
+    }
     info->newDiscreteStatesNeeded = fmi2False;
     info->terminateSimulation = fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
     info->valuesOfContinuousStatesChanged = fmi2False;
-    info->nextEventTimeDefined = fmi2False;
-    info->nextEventTime = 0.0;
+    info->nextEventTimeDefined = BC_NS > 0 ? fmi2True : fmi2False;
+    info->nextEventTime = BC_NS > 0 ? bc_next_sample(c) : 0.0;
     return fmi2OK;
 }
 
@@ -1009,30 +1101,55 @@ BC_EXPORT fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicatio
     if (fabs(t0 - c->w[0]) > 1e-9 * (1.0 + fabs(t0)))
         bc_log(c, fmi2Warning, "logStatusWarning",
                "fmi2DoStep: communication point %.17g differs from the FMU's time %.17g", t0, c->w[0]);
-    if (H == 0.0 || BC_NX == 0) {
-        c->w[0] = t0 + H;
-        bc_invalidate(c);
-        return fmi2OK;
-    }
-    /* Substeps of at most `bondcell.substep`, ending on t0 + H exactly. */
-    n_real = ceil(H / c->substep * (1.0 - 1e-12));
-    if (n_real < 1.0)
-        n_real = 1.0;
-    if (n_real > 1e9)
-        return BC_ERR(c, "fmi2DoStep: %g s in substeps of %g s is too many steps", H, c->substep);
-    n = (long)n_real;
-    h = H / (double)n;
     bc_params(c);
-    for (k = 0; k < n; k++) {
-        double t = t0 + (double)k * h;
-        s = bc_rk4(c, t, h);
-        if (s != fmi2OK) {
-            c->mode = BC_ERROR;
-            return s;
-        }
+    /* Samples due at the communication point (after a restored state). */
+    s = bc_sample_due(c);
+    if (s != fmi2OK) {
+        c->mode = BC_ERROR;
+        return s;
     }
-    c->w[0] = t0 + H;
-    bc_invalidate(c);
+    /* Segments between sample instants, each in equal substeps of at most
+       `bondcell.substep`, the last ending on t0 + H exactly; the samples
+       due at a segment's end are taken there. */
+    {
+        double t = t0, t_end = t0 + H;
+        double tol = 1e-12 * (fabs(t_end) > 1.0 ? fabs(t_end) : 1.0);
+        while (t < t_end - tol) {
+            double seg_end = bc_next_sample(c), L;
+            if (seg_end > t_end - tol)
+                seg_end = t_end;
+            if (seg_end < t)
+                seg_end = t; /* samples left behind: take them here */
+            L = seg_end - t;
+            if (BC_NX > 0 && L > 0.0) {
+                n_real = ceil(L / c->substep * (1.0 - 1e-12));
+                if (n_real < 1.0)
+                    n_real = 1.0;
+                if (n_real > 1e9)
+                    return BC_ERR(c, "fmi2DoStep: %g s in substeps of %g s is too many steps", L,
+                                  c->substep);
+                n = (long)n_real;
+                h = L / (double)n;
+                for (k = 0; k < n; k++) {
+                    s = bc_rk4(c, t + (double)k * h, h);
+                    if (s != fmi2OK) {
+                        c->mode = BC_ERROR;
+                        return s;
+                    }
+                }
+            }
+            t = seg_end;
+            c->w[0] = t;
+            bc_invalidate(c);
+            s = bc_sample_due(c);
+            if (s != fmi2OK) {
+                c->mode = BC_ERROR;
+                return s;
+            }
+        }
+        c->w[0] = t_end;
+        bc_invalidate(c);
+    }
     return fmi2OK;
 }
 

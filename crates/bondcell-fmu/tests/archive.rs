@@ -92,7 +92,11 @@ fn every_sound_model_exports_a_complete_archive() {
                 .matches("<Unknown")
                 .count()
         });
-        assert_eq!(outputs, l.states.len() + l.n_signals, "{rel}");
+        assert_eq!(
+            outputs,
+            l.states.len() + l.n_signals + l.sampled.len(),
+            "{rel}"
+        );
         // Same model, same settings: the same bytes (compiler included).
         if rel.contains("road") || rel.contains("nonlinear") {
             let again = common::export(&rel, Kind::Both, None);
@@ -138,12 +142,6 @@ fn models_that_check_refuses_are_refused_with_the_reason() {
             "{m}"
         ),
         other => panic!("{other:?}"),
-    }
-    // Sampled signals need time events, which the export does not make.
-    let model = common::load("models/reference/sampled_cruise.bg");
-    match bondcell_fmu::generate(&model, &bondcell_fmu::Options::new("sc", Kind::Both)) {
-        Err(ExportError::Model(m)) => assert!(m.contains("`e_k` is sampled"), "{m}"),
-        other => panic!("{:?}", other.map(|_| ())),
     }
     // A model identifier that is not a C identifier.
     let model = common::load("models/reference/dc_motor.bg");

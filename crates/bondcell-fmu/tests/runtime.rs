@@ -44,6 +44,12 @@ fn vr(fmu: &Fmu, name: &str) -> u32 {
     .or_else(|| find(l.inputs.iter().map(|i| i.name.as_str()).collect(), v.input))
     .or_else(|| find(l.states.iter().map(|s| s.name.as_str()).collect(), v.state))
     .or_else(|| find(l.outputs.iter().map(|o| o.name.as_str()).collect(), v.out))
+    .or_else(|| {
+        find(
+            l.sampled.iter().map(|x| x.var.name.as_str()).collect(),
+            v.held,
+        )
+    })
     .unwrap_or_else(|| panic!("no variable {name}"))
 }
 
@@ -285,6 +291,48 @@ fn fmu_states_save_restore_and_serialize() {
     // Reset: back to the start values.
     assert_eq!(c.reset(), OK);
     assert_eq!(c.get(&xs).unwrap(), vec![0.0, 0.0]);
+}
+
+#[test]
+fn sampled_signals_hold_between_samples_and_travel_with_the_fmu_state() {
+    let dir = scratch("sampled");
+    let rel = "models/reference/sampled_cruise.bg";
+    let fmu = export(rel, Kind::CoSimulation, Some(1e-3));
+    let bin = Binary::load(&fmu, &dir);
+    let tag = "sampled";
+    let mut c = bin.instantiate(CS, &bin.guid, tag).unwrap();
+    let (r, f, e_k, v) = (vr(&fmu, "r"), vr(&fmu, "F"), vr(&fmu, "e_k"), vr(&fmu, "v"));
+    assert_eq!(c.set(&[r], &[1.0]), OK);
+    c.init();
+    // The first sample is taken at the start: F = kp·(r − 0) + ki·0.
+    assert_eq!(c.get(&[f, e_k]).unwrap(), vec![800.0, 1.0]);
+    // Held over communication steps shorter than the period (0.25 s).
+    assert_eq!(c.do_step(0.0, 0.1), OK);
+    assert_eq!(c.do_step(0.1, 0.1), OK);
+    assert_eq!(c.get(&[f]).unwrap(), vec![800.0]);
+    // At 0.25 s, inside the next step, a new sample from the speed there.
+    assert_eq!(c.do_step(0.2, 0.1), OK);
+    let f1 = c.get(&[f]).unwrap()[0];
+    let a = (-50.0f64 * 0.25 / 1000.0).exp();
+    let v1 = (1.0 - a) * 800.0 / 50.0;
+    let want = 800.0 * (1.0 - v1) + 200.0 * 0.25 * 1.0;
+    assert!(
+        (f1 - want).abs() < 1e-9,
+        "F after the second sample: {f1} vs {want}"
+    );
+    // A held value is the model's, not the importer's.
+    assert_eq!(c.set(&[f], &[0.0]), ERROR);
+    assert!(take_log(tag)
+        .iter()
+        .any(|m| m.contains("computed variable")));
+    // Saved and restored with the state: the same samples follow.
+    let s = c.get_state();
+    assert_eq!(c.do_step(0.3, 0.7), OK);
+    let after = c.get(&[f, v]).unwrap();
+    assert_eq!(c.set_state(s), OK);
+    assert_eq!(c.do_step(0.3, 0.7), OK);
+    assert_eq!(c.get(&[f, v]).unwrap(), after);
+    c.free_state(s);
 }
 
 #[test]

@@ -35,12 +35,8 @@ pub fn sound_models() -> Vec<String> {
         for e in std::fs::read_dir(workspace().join(dir)).unwrap() {
             let p = e.unwrap().path();
             let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            // Refused by the export: derivative causality on an input, and
-            // sampled signals (their own test says so).
-            if name.ends_with(".bg")
-                && name != "fig9_extended_cell.bg"
-                && name != "sampled_cruise.bg"
-            {
+            // Refused by the export: derivative causality on an input.
+            if name.ends_with(".bg") && name != "fig9_extended_cell.bg" {
                 v.push(format!("{dir}/{name}"));
             }
         }
