@@ -28,7 +28,6 @@
 #![deny(missing_docs)]
 
 mod calculus;
-pub mod elementary;
 mod error;
 mod eval;
 mod hash;

@@ -116,7 +116,7 @@ impl Func {
             Func::Cos => x.cos(),
             Func::Tan => x.tan(),
             Func::Atan => x.atan(),
-            Func::Tanh => crate::elementary::tanh(x),
+            Func::Tanh => bondcell_math::tanh(x),
             Func::Exp => x.exp(),
             Func::Ln => x.ln(),
             Func::Abs => x.abs(),

@@ -1,14 +1,14 @@
-//! The C of the IR's own elementary functions
-//! ([`bondcell_expr::elementary`]) for the native kernels, so that the
+//! The C of the portable elementary functions ([`bondcell_math`]) for
+//! the native kernels, so that the
 //! interpreter and the native code compute the same bits from the same
 //! operations. The constants are written as exact hexadecimal literals;
 //! the C build flags forbid contraction into FMAs and reassociation, so
 //! both round alike at every step (a unit test compares the two bit for
 //! bit).
 
-use bondcell_expr::elementary::{INV_FACT, INV_LN2, LN2_HI, LN2_LO, ROUND, SATURATED, TINY};
+use bondcell_math::{INV_FACT, INV_LN2, LN2_HI, LN2_LO, ROUND, SATURATED, TINY};
 
-pub use bondcell_expr::elementary::tanh;
+pub use bondcell_math::tanh;
 
 /// The C of [`tanh`] for the native kernels: `static double bc_tanh(double)`,
 /// with `bc_bits` (a `uint64_t` read as a `double`) defined before it.
@@ -25,7 +25,7 @@ pub(crate) fn c_source() -> String {
     }
     format!(
         r#"
-/* bondcell_expr::elementary::tanh, operation for operation. */
+/* bondcell_math::tanh, operation for operation. */
 static const double bc_inv_fact[13] = {{{fact}
 }};
 

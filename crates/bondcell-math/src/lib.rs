@@ -1,20 +1,23 @@
-//! Elementary functions with code of their own instead of the C
-//! library's, so that every evaluator of the IR (the pool's, the
-//! simulator's interpreter, its native kernels, the FMUs) computes the
-//! same bits from the same operations.
+//! Elementary functions in portable `no_std` code, so that everything
+//! that evaluates a model or controls the cell computes the same bits
+//! from the same operations: the cell controller (`bondcell-cellctl`,
+//! which runs on a DSP without libm), the expression evaluator
+//! (`bondcell-expr`), the simulator's interpreter, and the C it generates
+//! for native kernels and FMUs (`bondcell-sim` writes these functions in
+//! C from the constants here, operation for operation; a test there
+//! compares the two bit for bit).
 //!
-//! - [`tanh`]: the friction fades of the models (`tanh(v/v0)` for rolling
-//!   resistance and brakes) sit in every evaluation of the rates, and
-//!   glibc's `tanh` takes its slow `expm1` path for every `|x| < 22`. This
-//!   one is the algorithm of `bondcell-cellctl`'s portable `tanh` (the
-//!   test cell controller's, which runs on a DSP without libm), operation
-//!   for operation: within 4 ulps of std's, `±1` from `|x| ≥ 20` on (where
-//!   std's rounds to `±1` too), odd, NaN for NaN. About 1.5 times faster
-//!   than glibc's in a dependent chain on x86-64 (24 against 37 ns per
-//!   call for arguments between 0.2 and 18).
-//!
-//! `bondcell-sim` writes the same function in C for its native kernels
-//! from the constants here.
+//! - [`tanh`]: the friction fades (`tanh(v/v0)` for rolling resistance
+//!   and brakes, in the models and in the controller's emulated road)
+//!   sit on the critical path of every evaluation; glibc's `tanh` takes
+//!   its slow `expm1` path for every `|x| < 22`. Within 4 ulps of std's,
+//!   `±1` from `|x| ≥ 20` on (where std rounds to `±1` too), odd, NaN for
+//!   NaN; about 1.5 times faster than glibc's in a dependent chain on
+//!   x86-64.
+//! - [`sqrt`]: for a `no_std` target without a square-root instruction
+//!   in `core`; within an ulp of the correctly rounded root.
+#![no_std]
+#![deny(missing_docs)]
 
 /// `ln 2` split: the high part has 32 significant bits, so `k·LN2_HI` is
 /// exact for the `k` used here; `LN2_HI + LN2_LO = ln 2` to 2⁻⁸⁶.
@@ -22,7 +25,7 @@ pub const LN2_HI: f64 = 0.6931471803691238; // 0x3fe62e42fee00000
 /// The low part of `ln 2`.
 pub const LN2_LO: f64 = 1.9082149292705877e-10; // 0x3dea39ef35793c76
 /// `1/ln 2`.
-pub const INV_LN2: f64 = std::f64::consts::LOG2_E;
+pub const INV_LN2: f64 = core::f64::consts::LOG2_E;
 /// `1.5·2⁵²`: adding it rounds a double of magnitude below `2⁵¹` to an
 /// integer held in the low mantissa bits.
 pub const ROUND: f64 = 6_755_399_441_055_744.0;
@@ -104,8 +107,44 @@ pub fn tanh(x: f64) -> f64 {
     }
 }
 
+/// `√x` by Newton's iteration from a bit-level first guess (within 6 %),
+/// five iterations (quadratic convergence) and a correction to the
+/// neighbour with the smaller residual: within an ulp of the correctly
+/// rounded root (the residual is itself rounded), plenty for a grade. `NaN` for `x < 0` or NaN; `0` and `+∞` pass.
+pub fn sqrt(x: f64) -> f64 {
+    if x.is_nan() || x < 0.0 {
+        return f64::NAN;
+    }
+    if x == 0.0 || x == f64::INFINITY {
+        return x;
+    }
+    // Subnormals: scale up by 2^104 (an even power), root, scale down by 2^52.
+    let (x, scale) = if x < f64::MIN_POSITIVE {
+        (x * pow2(52) * pow2(52), pow2(-52))
+    } else {
+        (x, 1.0)
+    };
+    let mut y = f64::from_bits((x.to_bits() >> 1) + 0x1ff8_0000_0000_0000);
+    for _ in 0..5 {
+        y = 0.5 * (y + x / y);
+    }
+    // one step of exact-residual correction: pick the neighbour closer
+    let down = f64::from_bits(y.to_bits() - 1);
+    let up = f64::from_bits(y.to_bits() + 1);
+    let err = |c: f64| f64::from_bits((c * c - x).to_bits() & 0x7fff_ffff_ffff_ffff);
+    let mut best = y;
+    if err(down) < err(best) {
+        best = down;
+    }
+    if err(up) < err(best) {
+        best = up;
+    }
+    best * scale
+}
+
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
 
     fn ulps(a: f64, b: f64) -> u64 {
@@ -157,5 +196,21 @@ mod tests {
         assert_eq!(LN2_HI.to_bits(), 0x3fe6_2e42_fee0_0000);
         assert_eq!(LN2_LO.to_bits(), 0x3dea_39ef_3579_3c76);
         assert_eq!(ROUND.to_bits(), 0x4338_0000_0000_0000);
+    }
+
+    #[test]
+    fn sqrt_is_within_an_ulp_of_std() {
+        let mut x: f64 = 1e-310;
+        while x < 1e300 {
+            let u = ulps(sqrt(x), x.sqrt());
+            assert!(u <= 1, "x = {x:e}: {u} ulps");
+            x *= 1.37;
+        }
+        for &x in &[1.0_f64, 4.0, 0.25, 1e-300 * 1e-10] {
+            assert_eq!(sqrt(x), x.sqrt(), "x = {x:e}");
+        }
+        assert!(sqrt(-1.0).is_nan());
+        assert_eq!(sqrt(f64::INFINITY), f64::INFINITY);
+        assert_eq!(sqrt(0.0), 0.0);
     }
 }
