@@ -86,7 +86,7 @@ pub fn run(o: &Options) -> Outcome {
                 .as_bytes(),
         )?;
         let png = dir.join(format!("cell_{stem}.png"));
-        figure(&run, c.name())
+        figure(&run, c.name(), &options.mode)
             .write_png(&png, 1400, 1000)
             .map_err(|e| Failure::usage(format!("bondcell cell: {e}")))?;
         eprintln!(
@@ -128,8 +128,16 @@ pub fn run(o: &Options) -> Outcome {
     Ok(Status::Ok)
 }
 
-/// Fig. 7-style picture of a cell run.
-pub fn figure(run: &CellRun, cycle: &str) -> Figure {
+/// How the cell controller emulates the road, in words.
+fn mode_text(mode: &Mode) -> String {
+    match *mode {
+        Mode::InverseDynamics => "inverse dynamics (eq. 5)".to_string(),
+        Mode::VirtualVehicle { kp, ki } => format!("virtual vehicle (kp = {kp}, ki = {ki})"),
+    }
+}
+
+/// Fig. 7-style picture of a cell run under the controller `mode`.
+pub fn figure(run: &CellRun, cycle: &str, mode: &Mode) -> Figure {
     let (names, rows) = run.columns();
     let col = |n: &str| {
         let i = names.iter().position(|x| x == n).unwrap_or(0);
@@ -151,7 +159,14 @@ pub fn figure(run: &CellRun, cycle: &str) -> Figure {
                 .series("cell", &t, &col("T_pwt_cell")),
         )
         .panel(Panel::new("Torque [N·m]").title("(c) cell motor/generator torque").series("cell machine", &t, &col("T_cell")))
-        .caption("Cell: J_cell = 0.252 kg·m², R1cell = 1.2 N·m·s/rad (Table II), controlled by eq. (5) at the cell controller's rate; road: Fig. 3 with Table I.")
+        .caption(format!(
+            "Cell: J_cell = 0.252 kg·m², R1cell = 1.2 N·m·s/rad (Table II), controlled at the cell controller's rate by {}{}; road: Fig. 3 with Table I.",
+            mode_text(mode),
+            match mode {
+                Mode::InverseDynamics => "",
+                Mode::VirtualVehicle { .. } => ", eq. (5) its feed-forward",
+            }
+        ))
 }
 
 fn summary_json(run: &CellRun, o: &CellOptions) -> serde_json::Value {
@@ -161,7 +176,7 @@ fn summary_json(run: &CellRun, o: &CellOptions) -> serde_json::Value {
         "cycle": run.road.summary.cycle,
         "cell_controller_hz": 1.0 / o.cell_period,
         "torque_source": match o.source { TorqueSource::Sensor => "sensor".to_string(), TorqueSource::Observer { tau } => format!("observer (tau = {tau} s)") },
-        "mode": match o.mode { Mode::InverseDynamics => "inverse dynamics (eq. 5)".to_string(), Mode::VirtualVehicle { kp, ki } => format!("virtual vehicle (kp = {kp}, ki = {ki})") },
+        "mode": mode_text(&o.mode),
         "max_speed_error_kmh": k.max_speed_error_kmh,
         "rms_speed_error_kmh": k.rms_speed_error_kmh,
         "rms_torque_error_nm": k.rms_torque_error_nm,

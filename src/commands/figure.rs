@@ -140,7 +140,7 @@ fn fig6() -> Result<Figure, Failure> {
 fn fig7() -> Result<Figure, Failure> {
     let run = cell_run(StandardCycle::Udds)?;
     let k = run.comparison;
-    Ok(crate::commands::cell::figure(&run, "UDDS").title("Fig. 7 — HEV powertrain test cell, UDDS").caption(format!(
+    Ok(crate::commands::cell::figure(&run, "UDDS", &bondcell_cell::CellOptions::default().mode).title("Fig. 7 — HEV powertrain test cell, UDDS").caption(format!(
         "Paper: (a) vehicle speed, (b) required powertrain torque, (c) resulting cell motor torque, almost identical to (b) since the \
          motor losses are negligible. Here: the same quantities at the wheel shaft; (c) differs from (b) by the cell's own J·dω/dt and \
          R·ω; max speed error against the road {:.4} km/h.",
