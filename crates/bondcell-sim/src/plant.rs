@@ -51,20 +51,31 @@ struct OutputGroup {
     values: Vec<f64>,
 }
 
-/// True when every value is finite. One value at a time, on purpose: the
-/// values were just stored one by one by a native kernel, and a vector
-/// load spanning two such stores cannot be forwarded from them (it waits
-/// for both to reach the cache, a dozen cycles per evaluation), while a
-/// scalar load is forwarded at once. The early exit keeps the compiler
-/// from vectorising the loop.
+/// True when every value is finite.
+///
+/// Few values are checked one at a time, on purpose: they were just
+/// stored one by one by a native kernel, and a vector load spanning two
+/// such stores cannot be forwarded from them (it waits for both to reach
+/// the cache, a dozen cycles), while a scalar load is forwarded at once;
+/// the early exit keeps the compiler from vectorising that loop. Many
+/// values are folded branch-free (vectorised): the stall is paid once and
+/// hidden behind the rest, where a branch per value would cost more.
 #[inline]
 fn all_finite(v: &[f64]) -> bool {
-    for x in v {
-        if !x.is_finite() {
-            return false;
+    if v.len() <= 16 {
+        for x in v {
+            if !x.is_finite() {
+                return false;
+            }
         }
+        return true;
     }
-    true
+    // A finite exponent plus one stays below 2^63; 0x7ff (inf, NaN) carries.
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let carry = v
+        .iter()
+        .fold(0u64, |acc, x| acc | ((x.to_bits() & EXPONENT) + (1 << 52)));
+    carry >> 63 == 0
 }
 
 /// Nonlinear loop solved by Newton at each evaluation.
@@ -996,4 +1007,26 @@ fn switching_functions(pool: &mut ExprPool, rates: &[ExprId]) -> (Vec<ExprId>, V
     }
     let names = roots.iter().map(|&g| pool.to_text(g)).collect();
     (roots, names)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    #[test]
+    fn all_finite_finds_any_non_finite_value_on_both_paths() {
+        for n in 0..40 {
+            let mut v: Vec<f64> = (0..n).map(|i| (i as f64 - 20.0) * 1e300).collect();
+            assert!(all_finite(&v), "{n}: finite, huge and negative");
+            for i in 0..n {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let keep = v[i];
+                    v[i] = bad;
+                    assert!(!all_finite(&v), "{n} values, {bad} at {i}");
+                    v[i] = keep;
+                }
+            }
+        }
+        assert!(all_finite(&[f64::MAX, f64::MIN_POSITIVE, -0.0, 5e-324]));
+    }
 }
