@@ -81,6 +81,9 @@ pub struct Simulation {
     events: u64,
     close_events: u32,
     last_event: f64,
+    /// The model's sampled signals: period, and the index `k` of the next
+    /// sample (at `k·period`, from t = 0).
+    samples: Vec<(f64, u64)>,
 }
 
 impl Simulation {
@@ -105,7 +108,15 @@ impl Simulation {
         let mut plant = plant;
         let mut g = vec![0.0; plant.switching_count()];
         plant.switching(t0, x0, &mut g);
+        // The first sample of each sampled signal at or after the start.
+        let samples = (0..plant.sampled_count())
+            .map(|j| {
+                let p = plant.sampled_signal(j).1;
+                (p, (t0 / p - 1e-9).ceil().max(0.0) as u64)
+            })
+            .collect();
         Ok(Simulation {
+            samples,
             g,
             g_end: Vec::new(),
             scratch: None,
@@ -191,8 +202,42 @@ impl Simulation {
         Ok(())
     }
 
-    /// Take one internal step toward the stop time.
+    /// Take the samples of the model's sampled signals due now, in
+    /// declaration order; a held value that changes is a discontinuity,
+    /// as new inputs are.
+    fn take_samples(&mut self) -> Result<(), SimError> {
+        let mut changed = false;
+        let now = self.t + 1e-12 * self.t.abs().max(1.0);
+        for j in 0..self.samples.len() {
+            let (p, k) = self.samples[j];
+            if k as f64 * p <= now {
+                let before = self.plant.held(j);
+                changed |= self.plant.sample(j, self.t, &self.x)? != before;
+                self.samples[j].1 = k + 1;
+            }
+        }
+        if changed {
+            self.integrator.restart();
+            self.plant.switching(self.t, &self.x, &mut self.g);
+        }
+        Ok(())
+    }
+
+    /// The next instant at which a sampled signal is taken.
+    fn next_sample(&self) -> f64 {
+        self.samples
+            .iter()
+            .map(|&(p, k)| k as f64 * p)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Take one internal step toward the stop time. The model's sampled
+    /// signals are taken where they are due: a step first takes the
+    /// samples due at its start, and no step crosses a sample instant (one
+    /// that ends on it leaves the sample to the next step, so outputs
+    /// read in between still show the values held before it).
     pub fn step(&mut self) -> Result<StepStatus, SimError> {
+        self.take_samples()?;
         if self.t >= self.stop {
             return Ok(StepStatus::ReachedStop);
         }
@@ -202,16 +247,23 @@ impl Simulation {
             ));
         }
         let t0 = self.t;
-        let t_new = self.integrator.step(
-            &mut self.plant,
-            self.t,
-            &mut self.x,
-            self.stop,
-            &mut self.dense,
-        )?;
-        // Land exactly on the stop time despite rounding.
-        let reached = (self.stop - t_new).abs() <= 1e-12 * self.stop.abs().max(1.0);
-        let t_new = if reached { self.stop } else { t_new };
+        let sample = self.next_sample();
+        let end = self.stop.min(sample);
+        let t_new =
+            self.integrator
+                .step(&mut self.plant, self.t, &mut self.x, end, &mut self.dense)?;
+        // Land exactly on the stop time (or the sample instant) despite
+        // rounding.
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(1.0);
+        let reached = close(self.stop, t_new);
+        let at_sample = sample.is_finite() && close(sample, t_new);
+        let t_new = if reached {
+            self.stop
+        } else if at_sample {
+            sample
+        } else {
+            t_new
+        };
         // Every method leaves the step's start state as the first vector
         // of its dense output: borrow it (a swap, not a copy) for the
         // event search.
@@ -261,7 +313,7 @@ impl Simulation {
     /// from `(t0, x0)` to `t_new` (whose end state is in `self.x`): the
     /// function, the time just after the crossing, and the states there.
     ///
-    /// Bisection re-integrates from the step's start to each trial time:
+    /// The search re-integrates from the step's start to each trial time:
     /// the dense output of a step that straddles a discontinuity mixes both
     /// sides and cannot be trusted, while every trial before the crossing
     /// integrates smooth ground.
@@ -454,32 +506,9 @@ impl Simulation {
             .collect();
         let mut out_k: u64 = 0;
         let next_out = |k: u64| t0 + k as f64 * dt_out;
-        // The model's own sampled signals, at multiples of their periods
-        // from t = 0 (the first one at or after the start).
-        let periods: Vec<f64> = (0..self.plant.sampled_count())
-            .map(|j| self.plant.sampled_signal(j).1)
-            .collect();
-        let mut sampled_k: Vec<u64> = periods
-            .iter()
-            .map(|p| (t0 / p - 1e-9).ceil().max(0.0) as u64)
-            .collect();
         loop {
-            // Sampled signals due now, in declaration order, before the
-            // controllers: each sample sees the ones before it.
-            let mut sampled_now = false;
-            for (j, (k, p)) in sampled_k.iter_mut().zip(&periods).enumerate() {
-                if *k as f64 * p <= self.t + 1e-12 * self.t.abs().max(1.0) {
-                    let before = self.plant.held(j);
-                    let after = self.plant.sample(j, self.t, &self.x)?;
-                    sampled_now |= after != before;
-                    *k += 1;
-                }
-            }
-            if sampled_now {
-                // A held value changed: a discontinuity, as new inputs are.
-                self.integrator.restart();
-                self.plant.switching(self.t, &self.x, &mut self.g);
-            }
+            // The model's sampled signals due now come first.
+            self.take_samples()?;
             // Controllers due now, in the order given. Each one's commands
             // take effect before the next reads the plant: a sensor sees
             // what the controller before it has just commanded.
@@ -525,9 +554,7 @@ impl Simulation {
             for (c, k) in controllers.iter().zip(&samples) {
                 stop = stop.min(t0 + *k as f64 * c.period());
             }
-            for (k, p) in sampled_k.iter().zip(&periods) {
-                stop = stop.min(*k as f64 * p);
-            }
+            stop = stop.min(self.next_sample());
             self.set_stop_time(stop.max(self.t))?;
             loop {
                 let before = self.t;

@@ -235,3 +235,26 @@ fn a_sample_that_is_not_finite_stops_the_run_naming_the_signal() {
         "{err}"
     );
 }
+
+#[test]
+fn stepping_by_hand_samples_like_run() {
+    // The same model, driven by `step` to a stop time that is no sample
+    // instant, ends where `run` does: the steps take the samples.
+    let g = sampled_cruise(0.25);
+    let sys = derive(&g).unwrap();
+    let start = |sys: &bondcell_equations::EquationSystem| {
+        let mut plant = Plant::new(sys, &[], &["F"]).unwrap();
+        plant.set_inputs(&[1.0]).unwrap();
+        let x0 = plant.initial_state().to_vec();
+        Simulation::new(plant, Method::Rk4 { h: 0.01 }, 0.0, &x0).unwrap()
+    };
+    let mut by_run = start(&sys);
+    let trace = by_run.run(7.37, 7.37, &mut []).unwrap();
+    let mut by_step = start(&sys);
+    by_step.set_stop_time(7.37).unwrap();
+    while by_step.step().unwrap() != bondcell_sim::StepStatus::ReachedStop {}
+    assert_eq!(by_step.time(), 7.37);
+    assert_eq!(by_step.state(), &trace.rows[trace.rows.len() - 1][..2]);
+    // The force held now is the one sampled at 7.25 s.
+    assert_eq!(by_step.plant().held(1), trace.rows[trace.rows.len() - 1][2]);
+}
