@@ -83,8 +83,8 @@ pub struct ExprPool {
     symbol_nodes: Vec<ExprId>,
     symbol_index: FastMap<String, Symbol>,
     tables: Vec<Table>,
-    /// 2-D tables: (weight, row) 1-D tables per row.
-    maps: Vec<Vec<(TableId, TableId)>>,
+    /// 2-D tables, as 1-D tables.
+    maps: Vec<Map>,
 }
 
 /// At least one point, finite numbers, strictly increasing breakpoints.
@@ -113,6 +113,14 @@ fn check_table(name: &str, x: &[f64], y: &[f64]) -> Result<(), ExprError> {
         )));
     }
     Ok(())
+}
+
+/// A 2-D table stored as 1-D ones: per row of the second argument, its
+/// weight (a hat function of `y`) and its values (a table of `x`).
+#[derive(Clone, Debug)]
+pub(crate) struct Map {
+    pub name: String,
+    pub rows: Vec<(TableId, TableId)>,
 }
 
 fn bits(v: f64) -> u64 {
@@ -299,13 +307,21 @@ impl ExprPool {
             rows.push((weight, values));
         }
         let id = MapId(self.maps.len() as u32);
-        self.maps.push(rows);
+        self.maps.push(Map {
+            name: name.to_string(),
+            rows,
+        });
         Ok(id)
+    }
+
+    /// The 2-D tables stored.
+    pub(crate) fn maps(&self) -> &[Map] {
+        &self.maps
     }
 
     /// `z(x, y)` of a 2-D table: `Σⱼ wⱼ(y)·zⱼ(x)`.
     pub fn map_lookup(&mut self, m: MapId, x: ExprId, y: ExprId) -> ExprId {
-        let rows = self.maps[m.0 as usize].clone();
+        let rows = self.maps[m.0 as usize].rows.clone();
         let terms: Vec<ExprId> = rows
             .into_iter()
             .map(|(weight, values)| {

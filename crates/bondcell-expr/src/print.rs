@@ -134,6 +134,7 @@ impl Printer<'_> {
     /// Binding strength of a node as printed.
     fn strength(&self, id: ExprId) -> u8 {
         match self.pool.node(id) {
+            Node::Add(..) if self.map_lookup(id).is_some() => ATOM,
             Node::Add(..) => SUM,
             Node::Mul(..) => PRODUCT,
             Node::Div(..) => {
@@ -195,6 +196,47 @@ impl Printer<'_> {
         terms
     }
 
+    /// A sum that is a 2-D table's look-up `Σⱼ wⱼ(y)·zⱼ(x)`, as the
+    /// table's name and its arguments: printed `name(x, y)` as written.
+    fn map_lookup(&self, id: ExprId) -> Option<(String, ExprId, ExprId)> {
+        let pool = self.pool;
+        if pool.maps().is_empty() {
+            return None;
+        }
+        let terms = self.sum_terms(id);
+        let mut pairs = Vec::with_capacity(terms.len());
+        for (pos, t) in &terms {
+            let (true, Term::Expr(e)) = (pos, t) else {
+                return None;
+            };
+            let Node::Mul(a, b) = pool.node(*e) else {
+                return None;
+            };
+            let (Node::Table(ta, xa), Node::Table(tb, xb)) = (pool.node(a), pool.node(b)) else {
+                return None;
+            };
+            pairs.push([(ta, xa), (tb, xb)]);
+        }
+        pool.maps().iter().find_map(|m| {
+            if m.rows.len() != pairs.len() {
+                return None;
+            }
+            let mut args: Option<(ExprId, ExprId)> = None;
+            for &(weight, values) in &m.rows {
+                let found = pairs.iter().find_map(|p| match p {
+                    [(w, y), (z, x)] | [(z, x), (w, y)] if *w == weight && *z == values => {
+                        Some((*x, *y))
+                    }
+                    _ => None,
+                })?;
+                if *args.get_or_insert(found) != found {
+                    return None;
+                }
+            }
+            args.map(|(x, y)| (m.name.clone(), x, y))
+        })
+    }
+
     fn body(&mut self, id: ExprId, depth: usize) {
         let pool = self.pool;
         match pool.node(id) {
@@ -216,6 +258,9 @@ impl Printer<'_> {
                 }
             }
             Node::Add(..) => {
+                if let Some((name, x, y)) = self.map_lookup(id) {
+                    return self.function(&name, &[x, y], depth);
+                }
                 for (i, (pos, t)) in self.sum_terms(id).into_iter().enumerate() {
                     match (i, pos) {
                         (0, true) => {}

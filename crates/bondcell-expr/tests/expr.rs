@@ -265,6 +265,11 @@ fn two_dimensional_tables_interpolate_bilinearly_and_hold_at_the_edges() {
             assert!((pool.eval(dw, &v) - fd).abs() < 1e-6, "∂/∂w at ({x}, {y})");
         }
     }
+    // Printed as written, not as its rows.
+    assert_eq!(pool.to_text(e), "torque(w, u)");
+    let three = pool.num(3.0);
+    let scaled = pool.mul(three, e);
+    assert_eq!(pool.to_text(scaled), "3*torque(w, u)");
     // At a breakpoint pair the table gives its entry.
     let v = values(&pool, &[("w", 250.0), ("u", 0.5)]);
     assert_eq!(pool.eval(e, &v), 55.0);
