@@ -177,6 +177,10 @@ impl Printer<'_> {
         let mut stack = vec![(id, true)];
         while let Some((e, pos)) = stack.pop() {
             match self.pool.node(e) {
+                // A 2-D table's look-up inside a sum stays one term.
+                Node::Add(..) if e != id && self.map_lookup(e).is_some() => {
+                    terms.push((pos, Term::Expr(e)))
+                }
                 Node::Add(a, b) => {
                     stack.push((b, pos));
                     stack.push((a, pos));
@@ -200,18 +204,25 @@ impl Printer<'_> {
     /// table's name and its arguments: printed `name(x, y)` as written.
     fn map_lookup(&self, id: ExprId) -> Option<(String, ExprId, ExprId)> {
         let pool = self.pool;
-        if pool.maps().is_empty() {
-            return None;
+        let most = pool.maps().iter().map(|m| m.rows.len()).max()?;
+        // The products of the sum, giving up as soon as there are more of
+        // them than any table has rows (a long sum costs no more).
+        let mut products = Vec::with_capacity(most);
+        let mut stack = vec![id];
+        let mut sums = 0;
+        while let Some(e) = stack.pop() {
+            match pool.node(e) {
+                Node::Add(a, b) if sums < most => {
+                    sums += 1;
+                    stack.push(b);
+                    stack.push(a);
+                }
+                Node::Mul(a, b) if products.len() < most => products.push((a, b)),
+                _ => return None,
+            }
         }
-        let terms = self.sum_terms(id);
-        let mut pairs = Vec::with_capacity(terms.len());
-        for (pos, t) in &terms {
-            let (true, Term::Expr(e)) = (pos, t) else {
-                return None;
-            };
-            let Node::Mul(a, b) = pool.node(*e) else {
-                return None;
-            };
+        let mut pairs = Vec::with_capacity(products.len());
+        for (a, b) in products {
             let (Node::Table(ta, xa), Node::Table(tb, xb)) = (pool.node(a), pool.node(b)) else {
                 return None;
             };
