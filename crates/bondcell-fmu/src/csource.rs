@@ -62,7 +62,7 @@ impl Vrs {
 /// `model.c`: the kernels, in the order the runtime calls them: rates,
 /// outputs, event indicators, calculated parameters, the Newton blocks,
 /// then (with sampled signals) their periods and starts and one kernel per
-/// sampled value.
+/// sampled value, then (when there is one) the Jacobian.
 pub fn kernels(layout: &Layout) -> String {
     let mut m = NativeModule::new(&layout.pool, &layout.vars, layout.sizes);
     let idx = [
@@ -86,6 +86,9 @@ pub fn kernels(layout: &Layout) -> String {
         for x in &layout.sampled {
             m.add(&[x.value]);
         }
+    }
+    if let Some(j) = &layout.jacobian {
+        m.add(j);
     }
     m.source()
 }
@@ -161,6 +164,8 @@ pub fn fmu_c(layout: &Layout, kind: Kind, guid: &str, model_name: &str, substep:
         ("BC_NU", layout.inputs.len() + layout.sampled.len()),
         ("BC_NUI", layout.inputs.len()),
         ("BC_NS", layout.sampled.len()),
+        ("BC_NSIG", layout.n_signals),
+        ("BC_HAS_JAC", usize::from(layout.jacobian.is_some())),
         ("BC_NP", layout.params.len()),
         ("BC_NT", layout.n_tears),
         ("BC_NY", layout.outputs.len()),
@@ -276,6 +281,13 @@ pub fn fmu_c(layout: &Layout, kind: Kind, guid: &str, model_name: &str, substep:
     }
     if ns > 0 {
         let _ = writeln!(d, "#define BC_SAMPLE_TIMING bc_f{first}");
+    }
+    if layout.jacobian.is_some() {
+        let k = first + if ns > 0 { ns + 1 } else { 0 };
+        let _ = writeln!(
+            d,
+            "void bc_f{k}(const double *restrict, const double *restrict, const double *restrict, double *restrict);\n#define BC_JACOBIAN bc_f{k}"
+        );
     }
     array(
         &mut d,

@@ -95,6 +95,11 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
         "flat"
     };
 
+    let directional = if layout.jacobian.is_some() {
+        "true"
+    } else {
+        "false"
+    };
     let mut w = Writer::new();
     w.open(
         "fmiModelDescription",
@@ -129,7 +134,7 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
                 ("completedIntegratorStepNotNeeded", "true".into()),
                 ("canGetAndSetFMUstate", "true".into()),
                 ("canSerializeFMUstate", "true".into()),
-                ("providesDirectionalDerivative", "false".into()),
+                ("providesDirectionalDerivative", directional.into()),
             ],
         );
         sources(&mut w);
@@ -145,7 +150,7 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
                 ("maxOutputDerivativeOrder", "0".into()),
                 ("canGetAndSetFMUstate", "true".into()),
                 ("canSerializeFMUstate", "true".into()),
-                ("providesDirectionalDerivative", "false".into()),
+                ("providesDirectionalDerivative", directional.into()),
             ],
         );
         sources(&mut w);

@@ -151,7 +151,16 @@ pub struct Layout {
     pub output_deps: Vec<Deps>,
     /// Dependencies of each calculated parameter.
     pub calculated_deps: Vec<Deps>,
+    /// The Jacobian of the rates and the signals (rows) with respect to
+    /// the states and the inputs (columns), row-major, for
+    /// `fmi2GetDirectionalDerivative`; `None` with Newton loops (the tears'
+    /// derivatives would need the implicit function theorem) or when it
+    /// would be too large to generate.
+    pub jacobian: Option<Vec<ExprId>>,
 }
+
+/// Largest Jacobian generated, in entries.
+const MAX_JACOBIAN: usize = 40_000;
 
 /// Arguments of `sign` and the differences of comparisons reached from
 /// the rates (the simulator's switching functions, here with symbolic
@@ -482,6 +491,31 @@ impl Layout {
             .map(|&(_, e)| expand(deps_of(&pool, e, &tear_deps, &[])))
             .collect();
 
+        // Symbolic partial derivatives: rates and signals by states and
+        // inputs (parameters, time and held values are not differentiated).
+        let rows = rates.len() + n_signals;
+        let cols = sys.states.len() + sys.inputs.len();
+        let jacobian = (blocks.is_empty() && rows * cols <= MAX_JACOBIAN).then(|| {
+            let knowns: Vec<Symbol> = sys
+                .states
+                .iter()
+                .map(|s| s.symbol)
+                .chain(sys.inputs.iter().copied())
+                .collect();
+            let unknowns: Vec<ExprId> = rates
+                .iter()
+                .chain(&output_roots[..n_signals])
+                .copied()
+                .collect();
+            let mut out = Vec::with_capacity(rows * cols);
+            for &f in &unknowns {
+                for &k in &knowns {
+                    out.push(pool.derivative(f, k));
+                }
+            }
+            out
+        });
+
         let layout = Layout {
             pool,
             vars,
@@ -502,6 +536,7 @@ impl Layout {
             rate_deps,
             output_deps,
             calculated_deps,
+            jacobian,
         };
         layout.check_names()?;
         Ok(layout)

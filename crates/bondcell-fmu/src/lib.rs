@@ -34,6 +34,14 @@
 //! communication step (default from the fastest eigenvalue at the start,
 //! [`default_substep`]).
 //!
+//! Sampled signals (`sample(value, period)`) are discrete outputs, taken
+//! at time events in Model Exchange and at split points inside
+//! `fmi2DoStep` in Co-Simulation. `fmi2GetDirectionalDerivative` gives the
+//! exact partial derivatives of the state derivatives and the signals by
+//! the states and the inputs (symbolic, generated as one more kernel;
+//! `providesDirectionalDerivative="true"`), except for models with
+//! nonlinear loops.
+//!
 //! # Loading an FMU in FMPy
 //!
 //! ```text

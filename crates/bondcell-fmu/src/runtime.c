@@ -149,7 +149,9 @@ typedef struct {
     double period[BC_LEN(BC_NS)];
     double start_s[BC_LEN(2 * BC_NS)];
     double next_k[BC_LEN(BC_NS)];
-    int params_ok, loops_ok, rates_ok, outputs_ok, events_ok;
+    /* Jacobian of [rates; signals] by [states; inputs], row-major. */
+    double jac[BC_LEN(BC_HAS_JAC * (BC_NX + BC_NSIG) * (BC_NX + BC_NUI))];
+    int params_ok, loops_ok, rates_ok, outputs_ok, events_ok, jac_ok;
 } bc_inst;
 
 /* The part of an instance that an FMU state saves. */
@@ -185,7 +187,7 @@ static void bc_log(bc_inst *c, fmi2Status status, const char *category, const ch
 
 static void bc_invalidate(bc_inst *c)
 {
-    c->loops_ok = c->rates_ok = c->outputs_ok = c->events_ok = 0;
+    c->loops_ok = c->rates_ok = c->outputs_ok = c->events_ok = c->jac_ok = 0;
 }
 
 static void bc_defaults(bc_inst *c)
@@ -850,6 +852,29 @@ BC_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte 
     return fmi2OK;
 }
 
+/* The row of an unknown (a state derivative, a signal, or a state as an
+   output: -2 - index) in the Jacobian, or -1. */
+static int bc_jac_row(fmi2ValueReference r)
+{
+    if (r >= BC_VR_DER && r < BC_VR_DER + BC_NX)
+        return (int)(r - BC_VR_DER);
+    if (r >= BC_VR_OUT && r < BC_VR_OUT + BC_NSIG)
+        return BC_NX + (int)(r - BC_VR_OUT);
+    if (r >= BC_VR_STATE && r < BC_VR_STATE + BC_NX)
+        return -2 - (int)(r - BC_VR_STATE);
+    return -1;
+}
+
+/* The column of a known (a state or an input), or -1. */
+static int bc_jac_col(fmi2ValueReference r)
+{
+    if (r >= BC_VR_STATE && r < BC_VR_STATE + BC_NX)
+        return (int)(r - BC_VR_STATE);
+    if (r >= BC_VR_INPUT && r < BC_VR_INPUT + BC_NUI)
+        return BC_NX + (int)(r - BC_VR_INPUT);
+    return -1;
+}
+
 BC_EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp,
                                                   const fmi2ValueReference vUnknown_ref[],
                                                   size_t nUnknown,
@@ -858,15 +883,43 @@ BC_EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp,
                                                   fmi2Real dvUnknown[])
 {
     bc_inst *c = (bc_inst *)comp;
-    (void)vUnknown_ref;
-    (void)nUnknown;
-    (void)vKnown_ref;
-    (void)nKnown;
-    (void)dvKnown;
-    (void)dvUnknown;
-    if (c == NULL)
+    size_t i, j;
+    const int ncol = BC_NX + BC_NUI;
+    if (!bc_check(c, "fmi2GetDirectionalDerivative", M_RUNNING))
         return fmi2Error;
-    return BC_ERR(c, "fmi2GetDirectionalDerivative is not provided (providesDirectionalDerivative=\"false\")");
+    if (!BC_HAS_JAC)
+        return BC_ERR(c, "fmi2GetDirectionalDerivative is not provided for this model (providesDirectionalDerivative=\"false\": it has nonlinear loops, or its Jacobian is too large)");
+    if ((nUnknown > 0 && (vUnknown_ref == NULL || dvUnknown == NULL)) ||
+        (nKnown > 0 && (vKnown_ref == NULL || dvKnown == NULL)))
+        return BC_ERR(c, "fmi2GetDirectionalDerivative: null array");
+    for (j = 0; j < nKnown; j++)
+        if (bc_jac_col(vKnown_ref[j]) < 0)
+            return BC_ERR(c, "fmi2GetDirectionalDerivative: value reference %u is not a state or an input", vKnown_ref[j]);
+    for (i = 0; i < nUnknown; i++)
+        if (bc_jac_row(vUnknown_ref[i]) == -1)
+            return BC_ERR(c, "fmi2GetDirectionalDerivative: value reference %u is not a state, a state derivative or a signal", vUnknown_ref[i]);
+#if BC_HAS_JAC
+    if (!c->jac_ok) {
+        fmi2Status s = bc_loops(c);
+        if (s != fmi2OK)
+            return s;
+        BC_JACOBIAN(c->x, c->u, c->w, c->jac);
+        c->jac_ok = 1;
+    }
+#endif
+    for (i = 0; i < nUnknown; i++) {
+        int row = bc_jac_row(vUnknown_ref[i]);
+        double sum = 0.0;
+        for (j = 0; j < nKnown; j++) {
+            int col = bc_jac_col(vKnown_ref[j]);
+            if (row >= 0)
+                sum += c->jac[row * ncol + col] * dvKnown[j];
+            else if (col == -2 - row)
+                sum += dvKnown[j]; /* a state by itself */
+        }
+        dvUnknown[i] = sum;
+    }
+    return fmi2OK;
 }
 
 /* ----- Model Exchange -------------------------------------------------- */

@@ -336,6 +336,89 @@ fn sampled_signals_hold_between_samples_and_travel_with_the_fmu_state() {
 }
 
 #[test]
+fn directional_derivatives_are_the_jacobian_by_finite_differences() {
+    let dir = scratch("jacobian");
+    let mut checked = 0;
+    for rel in common::sound_models() {
+        let fmu = export(&rel, Kind::ModelExchange, None);
+        let l = &fmu.sources.layout;
+        if l.jacobian.is_none() {
+            continue;
+        }
+        let v = Vrs::new(l, Kind::ModelExchange);
+        let bin = Binary::load(&fmu, &dir);
+        let tag = format!("jac-{rel}");
+        let mut c = bin.instantiate(ME, &bin.guid, &tag).unwrap();
+        c.init();
+        assert_eq!(c.enter_continuous(), OK);
+        let (nx, nu, ns) = (l.states.len(), l.inputs.len(), l.n_signals);
+        let knowns: Vec<u32> = (0..nx)
+            .map(|i| (v.state + i) as u32)
+            .chain((0..nu).map(|i| (v.input + i) as u32))
+            .collect();
+        let unknowns: Vec<u32> = (0..nx)
+            .map(|i| (v.der + i) as u32)
+            .chain((0..ns).map(|i| (v.out + i) as u32))
+            .chain((0..nx).map(|i| (v.state + i) as u32))
+            .collect();
+        let mut rng = Rng(0x51_7cc1_b727_220a);
+        for _ in 0..5 {
+            let x: Vec<f64> = (0..nx).map(|_| rng.uniform(-2.0, 2.0)).collect();
+            let u: Vec<f64> = (0..nu).map(|_| rng.uniform(-50.0, 50.0)).collect();
+            let at = |c: &mut common::Instance<'_>, x: &[f64], u: &[f64]| {
+                let u_vr: Vec<u32> = (0..nu).map(|i| (v.input + i) as u32).collect();
+                assert_eq!(c.set(&u_vr, u), OK);
+                assert_eq!(c.set_states(x), OK);
+                c.get(&unknowns).unwrap()
+            };
+            for (k, &known) in knowns.iter().enumerate() {
+                let (mut xp, mut up) = (x.clone(), u.clone());
+                let (mut xm, mut um) = (x.clone(), u.clone());
+                let base = if k < nx { x[k] } else { u[k - nx] };
+                let h = 1e-6 * base.abs().max(1.0);
+                if k < nx {
+                    xp[k] += h;
+                    xm[k] -= h;
+                } else {
+                    up[k - nx] += h;
+                    um[k - nx] -= h;
+                }
+                let (fp, fm) = (at(&mut c, &xp, &up), at(&mut c, &xm, &um));
+                at(&mut c, &x, &u);
+                let jv = c.directional(&unknowns, &[known], &[1.0]).unwrap();
+                for i in 0..unknowns.len() {
+                    let fd = (fp[i] - fm[i]) / (2.0 * h);
+                    let scale = 1.0 + fd.abs().max(jv[i].abs());
+                    assert!(
+                        (jv[i] - fd).abs() <= 1e-5 * scale,
+                        "{rel}: d(unknown {i})/d(known {k}) = {} vs {fd} by differences",
+                        jv[i]
+                    );
+                }
+            }
+            // A combination is the sum of its parts.
+            let dv: Vec<f64> = knowns.iter().map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let all = c.directional(&unknowns, &knowns, &dv).unwrap();
+            for (i, &unknown) in unknowns.iter().enumerate() {
+                let mut sum = 0.0;
+                for (k, &known) in knowns.iter().enumerate() {
+                    sum += c.directional(&[unknown], &[known], &[dv[k]]).unwrap()[0];
+                }
+                assert!((all[i] - sum).abs() <= 1e-9 * (1.0 + sum.abs()), "{rel}");
+            }
+        }
+        // What is not a known is refused with the reason.
+        let p0 = v.param as u32;
+        assert_eq!(c.directional(&unknowns[..1], &[p0], &[1.0]), Err(ERROR));
+        assert!(take_log(&tag)
+            .iter()
+            .any(|m| m.contains("not a state or an input")));
+        checked += 1;
+    }
+    assert!(checked >= 10, "{checked} models with a Jacobian");
+}
+
+#[test]
 fn refusals_come_with_messages() {
     let dir = scratch("refuse");
     let fmu = export("models/reference/dc_motor.bg", Kind::ModelExchange, None);
@@ -366,19 +449,21 @@ fn refusals_come_with_messages() {
             .any(|m| m.contains("der(La.p)") && m.contains("not finite")),
         "the state is named"
     );
-    // Misuse: a function in the wrong mode, an unprovided one.
+    // Misuse: functions in the wrong mode.
     let mut c = bin.instantiate(ME, &bin.guid, "modes").unwrap();
     assert_eq!(c.call0("fmi2ExitInitializationMode"), ERROR);
     assert_eq!(c.directional_derivative(), ERROR);
     let log = take_log("modes");
     assert!(
         log.iter()
-            .any(|m| m.contains("not allowed in instantiated")),
+            .any(|m| m.contains("fmi2ExitInitializationMode is not allowed in instantiated")),
         "{log:?}"
     );
-    assert!(log
-        .iter()
-        .any(|m| m.contains("fmi2GetDirectionalDerivative is not provided")));
+    assert!(
+        log.iter()
+            .any(|m| m.contains("fmi2GetDirectionalDerivative is not allowed in instantiated")),
+        "{log:?}"
+    );
 
     // Newton's failure names the loop.
     let fmu = export("tests/models/nonlinear_loop.bg", Kind::ModelExchange, None);
@@ -387,6 +472,12 @@ fn refusals_come_with_messages() {
     c.init();
     assert_eq!(c.set(&[vr(&fmu, "V_in")], &[1.0]), OK);
     assert!(c.derivatives(1).is_ok());
+    // Its Jacobian would need the loop's implicit derivatives: not provided.
+    assert!(fmu.sources.layout.jacobian.is_none());
+    assert_eq!(c.directional_derivative(), ERROR);
+    assert!(take_log("newton")
+        .iter()
+        .any(|m| m.contains("fmi2GetDirectionalDerivative is not provided")));
     assert_eq!(c.enter_event(), OK);
     assert_eq!(c.set(&[vr(&fmu, "a")], &[f64::NAN]), OK);
     assert_eq!(c.derivatives(1), Err(ERROR));

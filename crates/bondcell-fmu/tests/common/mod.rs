@@ -503,22 +503,37 @@ impl Instance<'_> {
         )
     }
     pub fn directional_derivative(&mut self) -> Status {
-        let vr = [0u32];
-        let dv = [1.0f64];
-        let mut out = [0.0f64];
-        call!(
+        match self.directional(&[0], &[0], &[1.0]) {
+            Ok(_) => 0,
+            Err(s) => s,
+        }
+    }
+    /// `fmi2GetDirectionalDerivative`: `J[unknown, known]·dv`.
+    pub fn directional(
+        &mut self,
+        unknown: &[u32],
+        known: &[u32],
+        dv: &[f64],
+    ) -> Result<Vec<f64>, Status> {
+        let mut out = vec![0.0f64; unknown.len()];
+        let status = call!(
             self,
             "fmi2GetDirectionalDerivative",
             (*const u32, usize, *const u32, usize, *const f64, *mut f64),
             (
-                vr.as_ptr(),
-                1,
-                vr.as_ptr(),
-                1,
+                unknown.as_ptr(),
+                unknown.len(),
+                known.as_ptr(),
+                known.len(),
                 dv.as_ptr(),
                 out.as_mut_ptr()
             )
-        )
+        );
+        if status == 0 {
+            Ok(out)
+        } else {
+            Err(status)
+        }
     }
 }
 
