@@ -20,6 +20,7 @@ mod element;
 mod error;
 mod graph;
 mod ids;
+mod signals;
 
 pub use builder::{GraphBuilder, LawText, SignalText};
 pub use element::{Element, ElementKind, Law, PortCount, PortSymbols};
