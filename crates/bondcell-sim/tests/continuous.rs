@@ -6,30 +6,17 @@ use bondcell_equations::derive;
 use bondcell_graph::{BondGraph, ElementKind as K, GraphBuilder, LawText as L, SignalText as S};
 use bondcell_sim::{eigenvalues, linearize, Method, Plant, Simulation};
 
+mod common;
+use common::column;
+
 const TIGHT: Method = Method::Dopri5 {
     rtol: 1e-11,
     atol: 1e-13,
     h_max: 0.05,
 };
 
-/// Run `g` from its declared starts with constant inputs `u`; the trace
-/// sampled every `dt` up to `t_end`.
 fn run(g: &BondGraph, u: &[f64], t_end: f64, dt: f64, outputs: &[&str]) -> bondcell_sim::Trace {
-    let sys = derive(g).unwrap();
-    let mut plant = Plant::new(&sys, &[], outputs).unwrap();
-    plant.set_inputs(u).unwrap();
-    let x0 = plant.initial_state().to_vec();
-    let mut sim = Simulation::new(plant, TIGHT, 0.0, &x0).unwrap();
-    sim.run(t_end, dt, &mut []).unwrap()
-}
-
-fn column(trace: &bondcell_sim::Trace, name: &str) -> Vec<f64> {
-    if name == "t" {
-        return trace.time.clone();
-    }
-    trace
-        .column(name)
-        .unwrap_or_else(|| panic!("no column {name} in {:?}", trace.names))
+    common::run(g, TIGHT, u, t_end, dt, outputs)
 }
 
 /// A graph whose physical part is a source on a resistor (no state), so
@@ -122,13 +109,7 @@ fn cruise(f_max: f64, kb: f64) -> BondGraph {
         .signal("F_pi", S::Expr("kp*e_v + ki*z".into()))
         .signal("F", S::Expr("sat(F_pi, -F_max, F_max)".into()))
         .signal("z", S::integral("e_v + kb*(F - F_pi)", "0"));
-    b.element(K::MSe, "drive", L::value("F"))
-        .element(K::One, "body", L::None)
-        .element(K::I, "car", L::value("m"))
-        .element(K::R, "drag", L::value("b_d"));
-    b.bond("drive", "body")
-        .bond("body", "car")
-        .bond("body", "drag");
+    common::driven_car(&mut b);
     b.build().unwrap()
 }
 

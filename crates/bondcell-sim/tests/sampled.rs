@@ -7,26 +7,16 @@ use bondcell_equations::derive;
 use bondcell_graph::{BondGraph, ElementKind as K, GraphBuilder, LawText as L, SignalText as S};
 use bondcell_sim::{Method, Plant, SimError, Simulation, Trace};
 
-/// Run `g` from its declared starts with constant inputs `u`, recording
-/// `outputs` every `dt`.
+mod common;
+use common::column;
+
 fn run(g: &BondGraph, u: &[f64], t_end: f64, dt: f64, outputs: &[&str]) -> Trace {
-    let sys = derive(g).unwrap();
-    let mut plant = Plant::new(&sys, &[], outputs).unwrap();
-    plant.set_inputs(u).unwrap();
-    let x0 = plant.initial_state().to_vec();
     let method = Method::Dopri5 {
         rtol: 1e-12,
         atol: 1e-14,
         h_max: 0.01,
     };
-    let mut sim = Simulation::new(plant, method, 0.0, &x0).unwrap();
-    sim.run(t_end, dt, &mut []).unwrap()
-}
-
-fn column(trace: &Trace, name: &str) -> Vec<f64> {
-    trace
-        .column(name)
-        .unwrap_or_else(|| panic!("no column {name} in {:?}", trace.names))
+    common::run(g, method, u, t_end, dt, outputs)
 }
 
 /// The car of `continuous.rs` under a PI sampled every `period`: the error
@@ -45,13 +35,7 @@ fn sampled_cruise(period: f64) -> BondGraph {
         .signal("e_k", S::sampled("r - v", "T", "0"))
         .signal("z", S::integral("e_k", "0"))
         .signal("F", S::sampled("kp*(r - v) + ki*z", "T", "0"));
-    b.element(K::MSe, "drive", L::value("F"))
-        .element(K::One, "body", L::None)
-        .element(K::I, "car", L::value("m"))
-        .element(K::R, "drag", L::value("b_d"));
-    b.bond("drive", "body")
-        .bond("body", "car")
-        .bond("body", "drag");
+    common::driven_car(&mut b);
     b.build().unwrap()
 }
 
