@@ -35,26 +35,11 @@ const N_STATES: usize = 9;
 /// The powertrain-and-road equations of `bondcell_vehicle::powertrain`,
 /// written by hand: car momentum, battery charge, seven energy meters.
 fn rates(v: &Vehicle, x: &[f64; N_STATES], u: &[f64; 5], dx: &mut [f64; N_STATES]) {
-    let (a, b, c) = v.road.coefficients(v.mass, v.gravity);
     let speed = x[0] / v.mass;
-    let w_w = speed / v.wheel_radius;
-    let ratio = u[3] * v.final_drive;
-    let w_e = w_w * ratio;
-    let e = &v.engine;
-    let t_ice = if w_e >= e.idle_speed && w_e <= e.max_speed {
-        u[0].max(0.0)
-            .min((e.max_torque * (1.0 - e.curve * (w_e - e.peak_speed).powi(2))).max(0.0))
-    } else {
-        0.0
-    };
-    let t_em = u[1].max(-v.motor.max_generating).min(v.motor.max_motoring);
-    let t_brake =
-        u[2].max(0.0).min(v.max_brake_torque) * tanh(w_w / bondcell_vehicle::BRAKE_FADE_SPEED);
-    let f_tyre = ((t_ice + t_em) * ratio - t_brake) / v.wheel_radius;
-    let f_roll = a * tanh(speed / STANDSTILL_SPEED) + b * speed;
-    let f_aero = c * speed * speed.abs();
-    let f_slope = v.mass * v.gravity * u[4].atan().sin();
-    dx[0] = f_tyre - f_roll - f_aero - f_slope;
+    let f = forces(v, speed, u);
+    let (t_ice, t_em, t_brake, w_w, w_e) = (f.t_ice, f.t_em, f.t_brake, f.w_w, f.w_e);
+    let (f_roll, f_aero, f_slope) = (f.roll, f.aero, f.slope);
+    dx[0] = f.tyre - f_roll - f_aero - f_slope;
     let bat = &v.battery;
     let soc = x[1] / bat.capacity_c();
     let voc = interp(&bat.soc, &bat.ocv, soc);
@@ -74,6 +59,48 @@ fn rates(v: &Vehicle, x: &[f64; N_STATES], u: &[f64; 5], dx: &mut [f64; N_STATES
     dx[6] = f_aero * speed;
     dx[7] = f_slope * speed;
     dx[8] = (voc + r * i) * i;
+}
+
+/// The torques and forces of Fig. 3 with Table I at car speed `speed`.
+struct Forces {
+    t_ice: f64,
+    t_em: f64,
+    t_brake: f64,
+    w_w: f64,
+    w_e: f64,
+    tyre: f64,
+    roll: f64,
+    aero: f64,
+    slope: f64,
+}
+
+#[inline(always)]
+fn forces(v: &Vehicle, speed: f64, u: &[f64; 5]) -> Forces {
+    let (a, b, c) = v.road.coefficients(v.mass, v.gravity);
+    let w_w = speed / v.wheel_radius;
+    let ratio = u[3] * v.final_drive;
+    let w_e = w_w * ratio;
+    let e = &v.engine;
+    let t_ice = if w_e >= e.idle_speed && w_e <= e.max_speed {
+        u[0].max(0.0)
+            .min((e.max_torque * (1.0 - e.curve * (w_e - e.peak_speed).powi(2))).max(0.0))
+    } else {
+        0.0
+    };
+    let t_em = u[1].max(-v.motor.max_generating).min(v.motor.max_motoring);
+    let t_brake =
+        u[2].max(0.0).min(v.max_brake_torque) * tanh(w_w / bondcell_vehicle::BRAKE_FADE_SPEED);
+    Forces {
+        t_ice,
+        t_em,
+        t_brake,
+        w_w,
+        w_e,
+        tyre: ((t_ice + t_em) * ratio - t_brake) / v.wheel_radius,
+        roll: a * tanh(speed / STANDSTILL_SPEED) + b * speed,
+        aero: c * speed * speed.abs(),
+        slope: v.mass * v.gravity * u[4].atan().sin(),
+    }
 }
 
 fn interp(x: &[f64], y: &[f64], v: f64) -> f64 {
@@ -151,27 +178,9 @@ fn by_hand(
 /// under ICE, EM, brakes and road; no battery, no energy meters), RK4 with
 /// the recorded inputs: what the "0.8 ms by hand" measures.
 fn replay_paper(v: &Vehicle, inputs: &[[f64; 5]]) -> f64 {
-    let (a, b, c) = v.road.coefficients(v.mass, v.gravity);
-    let e = &v.engine;
     let rate = |p: f64, u: &[f64; 5]| {
-        let speed = p / v.mass;
-        let w_w = speed / v.wheel_radius;
-        let ratio = u[3] * v.final_drive;
-        let w_e = w_w * ratio;
-        let t_ice = if w_e >= e.idle_speed && w_e <= e.max_speed {
-            u[0].max(0.0)
-                .min((e.max_torque * (1.0 - e.curve * (w_e - e.peak_speed).powi(2))).max(0.0))
-        } else {
-            0.0
-        };
-        let t_em = u[1].max(-v.motor.max_generating).min(v.motor.max_motoring);
-        let t_brake =
-            u[2].max(0.0).min(v.max_brake_torque) * tanh(w_w / bondcell_vehicle::BRAKE_FADE_SPEED);
-        let f_tyre = ((t_ice + t_em) * ratio - t_brake) / v.wheel_radius;
-        f_tyre
-            - (a * tanh(speed / STANDSTILL_SPEED) + b * speed)
-            - c * speed * speed.abs()
-            - v.mass * v.gravity * u[4].atan().sin()
+        let f = forces(v, p / v.mass, u);
+        f.tyre - f.roll - f.aero - f.slope
     };
     let h = 0.1;
     let mut p = 0.0;
