@@ -190,12 +190,6 @@ impl Layout {
 
     /// Lay out an equation system derived from `model`.
     pub fn from_system(model: &Model, sys: &EquationSystem) -> Result<Layout, ExportError> {
-        if let (Some(x), false) = (sys.sampled.first(), sys.implicit.is_empty()) {
-            return Err(ExportError::Model(format!(
-                "signal `{}` is sampled in a model with nonlinear algebraic loops, which the export does not support (nor does the simulator)",
-                sys.pool().symbol_name(x.symbol)
-            )));
-        }
         let mut pool = sys.pool().clone();
         let name = |pool: &ExprPool, s: Symbol| pool.symbol_name(s).to_string();
 

@@ -400,7 +400,12 @@ static fmi2Status bc_sample_due(bc_inst *c)
     for (j = 0; j < BC_NS; j++) {
         if (c->next_k[j] * c->period[j] > t + tol)
             continue;
-        bc_params(c);
+        {
+            /* The nonlinear loops at (t, x) first: a sample may read them. */
+            fmi2Status s = bc_loops(c);
+            if (s != fmi2OK)
+                return s;
+        }
         bc_sample_kernel[j](c->x, c->u, c->w, &v);
         if (!isfinite(v))
             return BC_ERR(c, "t = %g: the sample of %s is %g, not finite", t, bc_sample_names[j], v);

@@ -98,6 +98,16 @@ fn fmpy_simulates_newton_loops_and_switching_like_the_simulator() {
             h: 1e-3,
             cs_tol: 1e-6,
         },
+        // Sampled signals that read the loop: Newton at each sample.
+        Case {
+            rel: "tests/models/sampled_loop.bg",
+            inputs: &[("i_ref", 0.3)],
+            outputs: &["i2", "e_k", "V_cmd", "C1.f"],
+            t_end: 5.0,
+            dt: 0.05,
+            h: 1e-3,
+            cs_tol: 1e-6,
+        },
         // RK4 steps over the jumps of `sign` and `if` without locating
         // them: first order there, so only close.
         Case {

@@ -461,13 +461,6 @@ impl Plant {
                     "signal `{name}` is sampled every {period} s: the period must be a positive number of seconds"
                 )));
             }
-            // Newton loops would need solving at each sample: refused
-            // rather than sampled from stale tear values.
-            if !sys.implicit.is_empty() {
-                return Err(SimError::Settings(format!(
-                    "signal `{name}` is sampled in a model with nonlinear algebraic loops, which sampled signals do not support yet"
-                )));
-            }
             let value = fold(&mut pool, &[x.value]);
             sampled.push(Sampled {
                 name,
@@ -625,6 +618,15 @@ impl Plant {
         let tape = &self.sampled[k].value;
         let mut regs = tape.registers();
         Self::load(&mut regs, self.n_states, x, &self.inputs, t);
+        if !self.blocks.is_empty() {
+            // The nonlinear loops at (t, x), from their last solution.
+            let mut loops = self.regs.clone();
+            Self::load(&mut loops, self.n_states, x, &self.inputs, t);
+            self.solve_loops(t, &mut loops)?;
+            let tears = self.n_states + self.n_inputs + 1..self.n_vars;
+            regs[tears.clone()].copy_from_slice(&loops[tears]);
+        }
+        let tape = &self.sampled[k].value;
         tape.run(&mut regs);
         let mut v = [0.0];
         tape.outputs_into(&regs, &mut v);
