@@ -35,7 +35,27 @@ fn exercise(text: &str) -> bool {
     }
     let r = render_all(&source, &diags);
     assert!(!r.contains("Span {"), "{r}");
+    if let Ok(m) = load("fuzz.bg", text) {
+        downstream(&m);
+    }
     loaded
+}
+
+/// What a model that loads goes through next: equations, a compiled
+/// plant, its rates and samples at rest. Errors are fine, panics are not.
+fn downstream(m: &bondcell_lang::Model) {
+    let Ok(sys) = bondcell_equations::derive(&m.graph) else {
+        return;
+    };
+    let Ok(mut plant) = bondcell_sim::Plant::new(&sys, &[], &[]) else {
+        return;
+    };
+    let x = plant.initial_state().to_vec();
+    let mut dx = vec![0.0; x.len()];
+    let _ = plant.rates(0.0, &x, &mut dx);
+    for k in 0..plant.sampled_count() {
+        let _ = plant.sample(k, 0.0, &x);
+    }
 }
 
 fn model_texts() -> Vec<String> {
@@ -57,7 +77,7 @@ fn model_texts() -> Vec<String> {
 }
 
 /// Pieces of the language to splice in.
-const VOCABULARY: [&str; 60] = [
+const VOCABULARY: [&str; 64] = [
     "param",
     "input",
     "signal",
@@ -118,6 +138,10 @@ const VOCABULARY: [&str; 60] = [
     "1.2.3",
     "((((",
     "if(",
+    "integ(",
+    "sample(",
+    "], [",
+    "[[",
 ];
 
 fn mutate(base: &str, edits: &[(u8, usize, usize, usize)]) -> String {
