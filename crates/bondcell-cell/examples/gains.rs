@@ -1,0 +1,77 @@
+//! The virtual vehicle's speed-loop gains: accuracy on a rigid shaft
+//! against stability on a compliant one, at the cell's 1 kHz.
+//!
+//! For each gain pair: the shaft stiffnesses (Table II cell, 0.5 kg·m²
+//! powertrain, 2 % shaft damping) at which the sampled loop is unstable,
+//! with the torque sensor and sensorless (eq. 6, τ = 5 ms), from the
+//! linearised closed loop; and the emulation error over UDDS on a rigid
+//! shaft against the road, both ways.
+//!
+//! `cargo run --release -p bondcell-cell --example gains`
+
+use bondcell_cell::extended::{stability_map, MapConfig, Variant, VirtualGains};
+use bondcell_cell::{run_on_cell, CellOptions};
+use bondcell_cellctl::{Mode, TorqueSource};
+use bondcell_cycles::StandardCycle;
+use bondcell_vehicle::Vehicle;
+
+/// The unstable stiffnesses of `v`, as "K1–K2" bands.
+fn bands(map: &bondcell_cell::extended::StabilityMap, v: Variant) -> String {
+    let mut out = Vec::new();
+    let mut start: Option<f64> = None;
+    let mut last = 0.0;
+    for p in &map.points {
+        match (p.get(v).stable, start) {
+            (false, None) => start = Some(p.stiffness),
+            (true, Some(s)) => {
+                out.push(format!("{s:.1e}–{last:.1e}"));
+                start = None;
+            }
+            _ => {}
+        }
+        last = p.stiffness;
+    }
+    if let Some(s) = start {
+        out.push(format!("{s:.1e}–{last:.1e}"));
+    }
+    if out.is_empty() {
+        "stable".into()
+    } else {
+        out.join(", ")
+    }
+}
+
+fn main() {
+    let udds = StandardCycle::Udds.load();
+    println!("gains (kp N·m·s/rad, ki N·m/rad) | unstable K (N·m/rad) at 1 kHz: sensor; sensorless | UDDS max speed error (km/h): sensor; sensorless");
+    for (kp, ki) in [(50.0, 2500.0), (25.2, 630.0), (12.6, 157.5)] {
+        let cfg = MapConfig {
+            rates: vec![1000.0],
+            virtual_gains: VirtualGains::Fixed(kp, ki),
+            ..MapConfig::table_ii(0.5)
+        };
+        let map = match stability_map(&cfg) {
+            Ok(m) => m,
+            Err(e) => {
+                println!("{kp}, {ki}: {e}");
+                continue;
+            }
+        };
+        let error = |source: TorqueSource| {
+            let o = CellOptions {
+                source,
+                mode: Mode::VirtualVehicle { kp, ki },
+                ..CellOptions::default()
+            };
+            run_on_cell(&Vehicle::default(), &udds, &o)
+                .map_or(f64::NAN, |r| r.comparison.max_speed_error_kmh)
+        };
+        println!(
+            "{kp:5}, {ki:6} | {}; {} | {:.4}; {:.4}",
+            bands(&map, Variant::VirtualSensor),
+            bands(&map, Variant::VirtualObserver),
+            error(TorqueSource::Sensor),
+            error(TorqueSource::Observer { tau: 5e-3 }),
+        );
+    }
+}
