@@ -1,16 +1,16 @@
-//! The virtual vehicle's speed-loop gains: accuracy on a rigid shaft
-//! against stability on a compliant one, at the cell's 1 kHz.
+//! The virtual vehicle's speed-loop gains and the observer's τ: accuracy
+//! on a rigid shaft against stability on a compliant one, at the cell's
+//! 1 kHz.
 //!
-//! For each gain pair: the shaft stiffnesses (Table II cell, 0.5 kg·m²
-//! powertrain, 2 % shaft damping) at which the sampled loop is unstable,
-//! with the torque sensor and sensorless (eq. 6, τ = 5 ms), from the
-//! linearised closed loop; and the emulation error over UDDS on a rigid
-//! shaft against the road, both ways.
+//! For each gain pair, then for each τ with the default gains: the shaft
+//! stiffnesses (Table II cell, 0.5 kg·m² powertrain, 2 % shaft damping) at
+//! which the sampled loop is unstable, from the linearised closed loop;
+//! and the emulation error over UDDS on a rigid shaft against the road.
 //!
 //! `cargo run --release -p bondcell-cell --example gains`
 
-use bondcell_cell::extended::{stability_map, MapConfig, Variant, VirtualGains};
-use bondcell_cell::{run_on_cell, CellOptions};
+use bondcell_cell::extended::{stability_map, MapConfig, ObserverTau, Variant, VirtualGains};
+use bondcell_cell::{run_on_cell, CellOptions, SpeedSensor};
 use bondcell_cellctl::{Mode, TorqueSource};
 use bondcell_cycles::StandardCycle;
 use bondcell_vehicle::Vehicle;
@@ -72,6 +72,36 @@ fn main() {
             bands(&map, Variant::VirtualObserver),
             error(TorqueSource::Sensor),
             error(TorqueSource::Observer { tau: 5e-3 }),
+        );
+    }
+    println!();
+    println!("default gains, sensorless, observer τ | unstable K (N·m/rad) at 1 kHz | UDDS max speed error (km/h): exact speed; 2^16-count encoder");
+    for tau in [1e-3, 2e-3, 5e-3, 1e-2] {
+        let cfg = MapConfig {
+            rates: vec![1000.0],
+            tau: ObserverTau::Fixed(tau),
+            virtual_gains: VirtualGains::Fixed(50.0, 2500.0),
+            ..MapConfig::table_ii(0.5)
+        };
+        let unstable = stability_map(&cfg)
+            .map_or_else(|e| e.to_string(), |m| bands(&m, Variant::VirtualObserver));
+        let error = |sensor: SpeedSensor| {
+            let o = CellOptions {
+                source: TorqueSource::Observer { tau },
+                sensor,
+                ..CellOptions::default()
+            };
+            run_on_cell(&Vehicle::default(), &udds, &o)
+                .map_or(f64::NAN, |r| r.comparison.max_speed_error_kmh)
+        };
+        println!(
+            "{:4.0} ms | {unstable} | {:.4}; {:.4}",
+            tau * 1e3,
+            error(SpeedSensor::Ideal),
+            error(SpeedSensor::Encoder {
+                lines: 65536,
+                noise: 0.0
+            }),
         );
     }
 }

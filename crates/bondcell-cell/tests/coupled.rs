@@ -79,6 +79,38 @@ fn sensorless_tracking_of_a_virtual_vehicle_is_robust() {
 }
 
 #[test]
+fn sensorless_over_udds_a_fast_observer_rides_through_the_engines_idle_cutoff() {
+    // The ICE gives no torque below its idle speed and its curve above:
+    // a step of several hundred N·m at the wheels where the engine speed
+    // crosses 800 rpm (21.6 s and 647.1 s into UDDS). Sensorless with a
+    // 2^16-count encoder and the observer at τ = 5 ms, the cell's speed
+    // can dither across that threshold for about 0.2 s (a relay-like
+    // oscillation, 3 km/h at its peak) or not, as round-off decides; at
+    // τ = 1 ms the observer follows the step and the run stays close.
+    let options = CellOptions {
+        source: TorqueSource::Observer { tau: 0.001 },
+        sensor: SpeedSensor::Encoder {
+            lines: 65536,
+            noise: 0.0,
+        },
+        ..CellOptions::default()
+    };
+    let k = run_on_cell(&Vehicle::default(), &StandardCycle::Udds.load(), &options)
+        .unwrap()
+        .comparison;
+    assert!(
+        k.max_speed_error_kmh < 0.15,
+        "max {} km/h",
+        k.max_speed_error_kmh
+    );
+    assert!(
+        k.rms_speed_error_kmh < 0.05,
+        "rms {} km/h",
+        k.rms_speed_error_kmh
+    );
+}
+
+#[test]
 fn sensorless_inverse_dynamics_in_a_speed_loop_runs_away() {
     let k = sensorless(Mode::InverseDynamics);
     assert!(
