@@ -202,6 +202,13 @@ fn a_sampled_controller_in_a_model_file_is_stable_only_below_its_critical_period
         ]);
         (j["final"]["v"].as_f64().unwrap() - 1.0).abs()
     };
+    let (code, out, _) = bondcell(&["check", "models/reference/sampled_cruise.bg"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("Signal states (1, integ): z"), "{out}");
+    assert!(
+        out.contains("Sampled and held (2): e_k (every Ts s), F (every Ts s)"),
+        "{out}"
+    );
     assert!(final_error("4") < 1e-3, "Ts = 4 s settles");
     assert!(final_error("4.5") > 1.0, "Ts = 4.5 s diverges");
 }

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use bondcell_graph::{BondGraph, ElementId, ElementKind, End};
+use bondcell_graph::{BondGraph, ElementId, ElementKind, End, SignalSource};
 
 use crate::result::{Causality, StorageCausality};
 use crate::rules::Rule;
@@ -52,6 +52,34 @@ pub fn describe(g: &BondGraph, c: &Causality) -> String {
             states.join(", ")
         }
     );
+    // The signal part's own memory: integrals are states too, sampled
+    // signals held values.
+    let (mut integrals, mut sampled) = (Vec::new(), Vec::new());
+    for (_, s) in g.signals() {
+        match s.source {
+            SignalSource::Integral { .. } => integrals.push(s.name.clone()),
+            SignalSource::Sampled { period, .. } => {
+                sampled.push(format!("{} (every {} s)", s.name, g.pool().to_text(period)))
+            }
+            _ => {}
+        }
+    }
+    if !integrals.is_empty() {
+        let _ = writeln!(
+            out,
+            "Signal states ({}, integ): {}",
+            integrals.len(),
+            integrals.join(", ")
+        );
+    }
+    if !sampled.is_empty() {
+        let _ = writeln!(
+            out,
+            "Sampled and held ({}): {}",
+            sampled.len(),
+            sampled.join(", ")
+        );
+    }
     for d in &c.derivative {
         let el = g.element(d.element);
         let root = g.element(d.root);
