@@ -1,6 +1,6 @@
 //! State equations of a bond graph, derived by following its causality.
 //!
-//! [`derive`] assigns causality, writes each element's relations, and orders
+//! [`derive()`] assigns causality, writes each element's relations, and orders
 //! and solves them: one state per C or I in integral causality; every bond
 //! effort and flow as an expression of states, inputs, parameters and time;
 //! linear algebraic loops solved symbolically, nonlinear ones left as
