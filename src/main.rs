@@ -68,6 +68,11 @@ enum Command {
         /// Constant input value, NAME=VALUE (repeatable; inputs are 0 otherwise).
         #[arg(long)]
         input: Vec<String>,
+        /// Inputs over time from a CSV file: a `t` column (s, from 0, evenly
+        /// spaced) and one column per input, each value held until the next
+        /// row (zero-order hold) and the last one to the end.
+        #[arg(long, value_name = "FILE.csv")]
+        inputs: Option<PathBuf>,
         /// Initial state, NAME=VALUE (e.g. K1.q=0.1; repeatable).
         #[arg(long)]
         init: Vec<String>,
@@ -346,6 +351,7 @@ fn main() -> ExitCode {
             dt_out,
             set,
             input,
+            inputs,
             init,
             solver,
             rtol,
@@ -360,6 +366,7 @@ fn main() -> ExitCode {
             dt_out,
             set,
             input,
+            inputs,
             init,
             solver,
             rtol,

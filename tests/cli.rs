@@ -214,6 +214,73 @@ fn a_sampled_controller_in_a_model_file_is_stable_only_below_its_critical_period
 }
 
 #[test]
+fn inputs_over_time_come_from_a_csv_file_held_row_to_row() {
+    let dir = std::env::temp_dir().join(format!("bondcell-inputs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    // A step of the set speed at 5 s: pi_cruise's closed-loop step
+    // response (m·s² + (b + kp)·s + ki = 0), 5 s late.
+    let step = file("step.csv", "t,r\n0,0\n2.5,0\n5,1\n7.5,1\n");
+    let j = json(&[
+        "simulate",
+        "models/reference/pi_cruise.bg",
+        "--t-end",
+        "12",
+        "--rtol",
+        "1e-11",
+        "--atol",
+        "1e-13",
+        "--inputs",
+        &step,
+        "--json",
+    ]);
+    let (sigma, wd) = (-0.425f64, (0.2f64 - 0.425 * 0.425).sqrt());
+    let tau = 12.0 - 5.0;
+    let exact =
+        1.0 + (sigma * tau).exp() * (-(wd * tau).cos() + (0.8 + sigma) / wd * (wd * tau).sin());
+    let v = j["final"]["v"].as_f64().unwrap();
+    assert!((v - exact).abs() < 1e-8, "v(12) = {v} vs {exact}");
+    // Bad files are refused with the line and the reason, and nothing runs.
+    for (name, text, says) in [
+        (
+            "nan.csv",
+            "t,r\n0,0\n1,NaN\n",
+            "line 3, column `r`: not a finite number",
+        ),
+        (
+            "name.csv",
+            "t,speed\n0,0\n1,1\n",
+            "column `speed` is not an input of the model (inputs: r)",
+        ),
+        (
+            "uneven.csv",
+            "t,r\n0,0\n1,0\n2.5,1\n",
+            "line 4: t = 2.5 s breaks the even spacing of 1 s",
+        ),
+        ("late.csv", "t,r\n1,0\n2,1\n", "the first row is at t = 1 s"),
+    ] {
+        let out = dir.join(format!("{name}.out.csv"));
+        let (code, _, err) = bondcell(&[
+            "simulate",
+            "models/reference/pi_cruise.bg",
+            "--t-end",
+            "3",
+            "--inputs",
+            &file(name, text),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{name}: {err}");
+        assert!(err.contains(says), "{name}: {err}");
+        assert!(!out.exists(), "{name}: no output file");
+    }
+}
+
+#[test]
 fn simulate_writes_csv_and_json_with_the_analytic_answer() {
     let dir = std::env::temp_dir().join(format!("bondcell-sim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

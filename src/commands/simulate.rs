@@ -22,6 +22,8 @@ pub struct Options {
     pub set: Vec<String>,
     /// Constant input values.
     pub input: Vec<String>,
+    /// Inputs over time, from a CSV file.
+    pub inputs: Option<PathBuf>,
     /// Initial states.
     pub init: Vec<String>,
     /// auto, rk4, dopri5 or stiff.
@@ -147,11 +149,17 @@ pub fn run(o: &Options) -> Outcome {
         }
     };
     let dt_out = o.dt_out.unwrap_or(o.t_end / 500.0);
+    let mut table = match &o.inputs {
+        Some(path) => Some(InputTable::load(path, plant.input_names())?),
+        None => None,
+    };
     let mut sim = Simulation::new(plant, method, 0.0, &x0)
         .map_err(|e| Failure::usage(format!("bondcell simulate: {e}")))?;
-    let trace = sim
-        .run(o.t_end, dt_out, &mut [])
-        .map_err(|e| Failure::model(format!("bondcell simulate: the run failed: {e}")))?;
+    let trace = match table.as_mut() {
+        Some(t) => sim.run(o.t_end, dt_out, &mut [t]),
+        None => sim.run(o.t_end, dt_out, &mut []),
+    }
+    .map_err(|e| Failure::model(format!("bondcell simulate: the run failed: {e}")))?;
     if let Some(path) = &o.out {
         trace
             .write_csv(path)
@@ -209,4 +217,82 @@ pub fn run(o: &Options) -> Outcome {
         );
     }
     Ok(Status::Ok)
+}
+
+/// Inputs over time read from a CSV file, held from each row to the next:
+/// a sampled controller at the file's spacing.
+struct InputTable {
+    period: f64,
+    /// (input index, values by row).
+    columns: Vec<(usize, Vec<f64>)>,
+}
+
+impl InputTable {
+    /// Read `path`: a `t` column from 0, evenly spaced, and columns named
+    /// after inputs of the model; every value finite.
+    fn load(path: &Path, inputs: &[String]) -> Result<InputTable, Failure> {
+        let place = path.display();
+        let table = bondcell_plot::read_csv_file(path)
+            .map_err(|e| Failure::usage(format!("bondcell simulate: {place}: {e}")))?;
+        let bad = |m: String| Failure::usage(format!("bondcell simulate: {place}: {m}"));
+        let t = table.column("t").unwrap_or_default().to_vec();
+        if t.len() < 2 {
+            return Err(bad("needs at least two rows of inputs".into()));
+        }
+        if t[0] != 0.0 {
+            return Err(bad(format!(
+                "the first row is at t = {} s: inputs start at t = 0",
+                t[0]
+            )));
+        }
+        let period = t[1] - t[0];
+        for (k, w) in t.windows(2).enumerate() {
+            let dt = w[1] - w[0];
+            if !(dt > 0.0 && (dt - period).abs() <= 1e-9 * period.max(w[1].abs())) {
+                return Err(bad(format!(
+                    "line {}: t = {} s breaks the even spacing of {period} s (resample the file)",
+                    k + 3,
+                    w[1]
+                )));
+            }
+        }
+        let mut columns = Vec::new();
+        for name in table.names().iter().skip(1) {
+            let Some(index) = inputs.iter().position(|n| n == name) else {
+                return Err(bad(format!(
+                    "column `{name}` is not an input of the model (inputs: {})",
+                    if inputs.is_empty() {
+                        "none".to_string()
+                    } else {
+                        inputs.join(", ")
+                    }
+                )));
+            };
+            let values = table.column(name).unwrap_or_default().to_vec();
+            if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+                return Err(bad(format!(
+                    "line {}, column `{name}`: not a finite number",
+                    k + 2
+                )));
+            }
+            columns.push((index, values));
+        }
+        if columns.is_empty() {
+            return Err(bad("no input column besides `t`".into()));
+        }
+        Ok(InputTable { period, columns })
+    }
+}
+
+impl bondcell_sim::Controller for InputTable {
+    fn period(&self) -> f64 {
+        self.period
+    }
+
+    fn update(&mut self, t: f64, _y: &[f64], u: &mut [f64]) {
+        for (index, values) in &self.columns {
+            let k = ((t / self.period).round() as usize).min(values.len() - 1);
+            u[*index] = values[k];
+        }
+    }
 }
