@@ -5,12 +5,43 @@
 // formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
-/// Solve `a·x = b` (both overwritten). `None` when singular.
-pub fn solve(a: &mut [f64], b: &mut [f64], n: usize) -> Option<Vec<f64>> {
-    let lu = Lu::factor(a.to_vec(), n)?;
-    let mut x = b.to_vec();
-    lu.solve_in_place(&mut x);
-    Some(x)
+/// Solve `a·x = b` in place by Gaussian elimination with partial
+/// pivoting: `b` becomes `x`, `a` is destroyed. False when singular or not
+/// finite. Allocates nothing.
+pub fn solve_in_place(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
+    for col in 0..n {
+        let mut piv = col;
+        for row in col + 1..n {
+            if a[row * n + col].abs() > a[piv * n + col].abs() {
+                piv = row;
+            }
+        }
+        let p = a[piv * n + col];
+        if !(p.abs() > 0.0 && p.is_finite()) {
+            return false;
+        }
+        if piv != col {
+            for k in 0..n {
+                a.swap(piv * n + k, col * n + k);
+            }
+            b.swap(piv, col);
+        }
+        for row in col + 1..n {
+            let f = a[row * n + col] / a[col * n + col];
+            for k in col..n {
+                a[row * n + k] -= f * a[col * n + k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    for row in (0..n).rev() {
+        let mut s = b[row];
+        for k in row + 1..n {
+            s -= a[row * n + k] * b[k];
+        }
+        b[row] = s / a[row * n + row];
+    }
+    b.iter().all(|v| v.is_finite())
 }
 
 /// An LU factorisation with row pivoting.
@@ -299,6 +330,24 @@ mod tests {
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() < 1e-9 * (1.0 + b.abs())
+    }
+
+    #[test]
+    fn gaussian_elimination_in_place_solves_and_refuses_singular_systems() {
+        // A pivot is needed: the first diagonal entry is zero.
+        let mut a = vec![0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0];
+        let a0 = a.clone();
+        let mut b = vec![3.0, 2.0, 4.0];
+        let b0 = b.clone();
+        assert!(solve_in_place(&mut a, &mut b, 3));
+        for row in 0..3 {
+            let lhs: f64 = (0..3).map(|k| a0[row * 3 + k] * b[k]).sum();
+            assert!(close(lhs, b0[row]), "row {row}: {lhs} vs {}", b0[row]);
+        }
+        let mut singular = vec![1.0, 2.0, 2.0, 4.0];
+        assert!(!solve_in_place(&mut singular, &mut [1.0, 2.0], 2));
+        let mut nan = vec![f64::NAN, 0.0, 0.0, 1.0];
+        assert!(!solve_in_place(&mut nan, &mut [1.0, 1.0], 2));
     }
 
     #[test]

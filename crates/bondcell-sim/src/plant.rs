@@ -86,6 +86,12 @@ struct NewtonBlock {
     names: String,
     /// Outputs: residuals then the Jacobian row-major.
     tape: Tape,
+    /// Work space, kept between solves: the tape's registers, the
+    /// residuals and Jacobian, the Newton step and the matrix it solves.
+    regs: Vec<f64>,
+    rj: Vec<f64>,
+    step: Vec<f64>,
+    matrix: Vec<f64>,
 }
 
 /// State equations ready to integrate: `ẋ = f(x, u, t)` and named outputs
@@ -137,6 +143,8 @@ struct Sampled {
     period: f64,
     start: f64,
     value: Tape,
+    /// The tape's registers, kept: a sample allocates nothing.
+    regs: Vec<f64>,
 }
 
 /// Parameter values to use instead of the model's.
@@ -426,6 +434,10 @@ impl Plant {
                     .collect::<Vec<_>>()
                     .join(", "),
                 unknowns: (first..first + unknowns.len()).collect(),
+                regs: Vec::new(),
+                rj: vec![0.0; unknowns.len() * (1 + unknowns.len())],
+                step: vec![0.0; unknowns.len()],
+                matrix: vec![0.0; unknowns.len() * unknowns.len()],
                 tape: Tape::compile(&pool, &vars, &roots),
             })
             .collect::<Vec<_>>();
@@ -467,6 +479,7 @@ impl Plant {
                 period,
                 start,
                 value: Tape::compile(&pool, &vars, &value),
+                regs: Vec::new(),
             });
         }
         let mut inputs = vec![0.0; n_inputs];
@@ -615,21 +628,30 @@ impl Plant {
     /// and held values of now, and hold it. Returns the new value; a
     /// non-finite one is an error naming the signal, and nothing is held.
     pub fn sample(&mut self, k: usize, t: f64, x: &[f64]) -> Result<f64, SimError> {
-        let tape = &self.sampled[k].value;
-        let mut regs = tape.registers();
+        let mut regs = std::mem::take(&mut self.sampled[k].regs);
+        if regs.is_empty() {
+            regs = self.sampled[k].value.registers();
+        }
         Self::load(&mut regs, self.n_states, x, &self.inputs, t);
         if !self.blocks.is_empty() {
-            // The nonlinear loops at (t, x), from their last solution.
-            let mut loops = self.regs.clone();
+            // The nonlinear loops at (t, x), from their last solution, in
+            // the rates' registers (as an evaluation of the rates would).
+            let mut loops = std::mem::take(&mut self.regs);
             Self::load(&mut loops, self.n_states, x, &self.inputs, t);
-            self.solve_loops(t, &mut loops)?;
+            let solved = self.solve_loops(t, &mut loops);
             let tears = self.n_states + self.n_inputs + 1..self.n_vars;
             regs[tears.clone()].copy_from_slice(&loops[tears]);
+            self.regs = loops;
+            if let Err(e) = solved {
+                self.sampled[k].regs = regs;
+                return Err(e);
+            }
         }
         let tape = &self.sampled[k].value;
         tape.run(&mut regs);
         let mut v = [0.0];
         tape.outputs_into(&regs, &mut v);
+        self.sampled[k].regs = regs;
         if !v[0].is_finite() {
             let name = self.sampled[k].name.clone();
             return Err(self.non_finite(t, x, &format!("the sample of `{name}`"), v[0]));
@@ -645,48 +667,52 @@ impl Plant {
     }
 
     /// Solve the nonlinear loops at `(t, x)` into the tear registers of
-    /// `regs` (their previous values are the first guess).
-    fn solve_loops(&self, t: f64, regs: &mut [f64]) -> Result<(), SimError> {
-        for (bi, b) in self.blocks.iter().enumerate() {
-            let n = b.unknowns.len();
+    /// `regs` (their previous values are the first guess). Allocates
+    /// nothing: each block keeps its work space.
+    fn solve_loops(&mut self, t: f64, regs: &mut [f64]) -> Result<(), SimError> {
+        let (a, b, n_vars) = (self.n_states, self.n_states + self.n_inputs, self.n_vars);
+        for (bi, block) in self.blocks.iter_mut().enumerate() {
+            let n = block.unknowns.len();
             let native = self.native.as_ref().map(|k| &k.blocks[bi]);
-            let mut br = match native {
-                Some(_) => Vec::new(),
-                None => b.tape.registers(),
-            };
-            let mut rj = vec![0.0; n + n * n];
+            if native.is_none() && block.regs.is_empty() {
+                block.regs = block.tape.registers();
+            }
             let mut ok = false;
             for _ in 0..50 {
                 match native {
-                    Some(f) => {
-                        let (x, u, w) = self.segments(regs);
-                        f.eval3(x, u, w, &mut rj);
-                    }
+                    Some(f) => f.eval3(&regs[..a], &regs[a..b], &regs[b..n_vars], &mut block.rj),
                     None => {
-                        br[..self.n_vars].copy_from_slice(&regs[..self.n_vars]);
-                        b.tape.run(&mut br);
-                        b.tape.outputs_into(&br, &mut rj);
+                        block.regs[..n_vars].copy_from_slice(&regs[..n_vars]);
+                        block.tape.run(&mut block.regs);
+                        block.tape.outputs_into(&block.regs, &mut block.rj);
                     }
                 }
-                let mut r: Vec<f64> = rj[..n].iter().map(|v| -v).collect();
-                let mut j: Vec<f64> = rj[n..].to_vec();
-                let norm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                let scale = 1.0 + b.unknowns.iter().fold(0.0f64, |m, &i| m.max(regs[i].abs()));
+                let (res, jac) = block.rj.split_at(n);
+                let norm = res.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let scale = 1.0
+                    + block
+                        .unknowns
+                        .iter()
+                        .fold(0.0f64, |m, &i| m.max(regs[i].abs()));
                 if norm <= 1e-12 * scale {
                     ok = true;
                     break;
                 }
-                let Some(dx) = crate::linalg::solve(&mut j, &mut r, n) else {
+                for (s, r) in block.step.iter_mut().zip(res) {
+                    *s = -r;
+                }
+                block.matrix.copy_from_slice(jac);
+                if !crate::linalg::solve_in_place(&mut block.matrix, &mut block.step, n) {
                     break;
-                };
-                for (k, &i) in b.unknowns.iter().enumerate() {
-                    regs[i] += dx[k];
+                }
+                for (k, &i) in block.unknowns.iter().enumerate() {
+                    regs[i] += block.step[k];
                 }
             }
             if !ok {
                 return Err(SimError::Newton {
                     t,
-                    unknowns: b.names.clone(),
+                    unknowns: block.names.clone(),
                 });
             }
         }
@@ -739,14 +765,14 @@ impl Plant {
     /// the loops are solved in the registers, which the kernel then reads.
     fn rates_native(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), SimError> {
         self.evaluations += 1;
-        let Some(k) = &self.native else {
-            unreachable!("rates_native without native kernels")
-        };
         Self::load(&mut self.regs, self.n_states, x, &self.inputs, t);
         let mut regs = std::mem::take(&mut self.regs);
         let r = self.solve_loops(t, &mut regs);
         self.regs = regs;
         r?;
+        let Some(k) = &self.native else {
+            unreachable!("rates_native without native kernels")
+        };
         let (xs, u, w) = self.segments(&self.regs);
         k.rates.eval3(xs, u, w, dx);
         if !all_finite(dx) {
