@@ -164,7 +164,10 @@ enum Command {
         /// Cell controller period (s).
         #[arg(long, default_value_t = 0.001)]
         period: f64,
-        /// Sensorless: observe the powertrain torque (eq. 6) with this filter time constant (s).
+        /// Sensorless: observe the powertrain torque (eq. 6) with this filter
+        /// time constant (s). 0.001 follows the engine's torque step at idle;
+        /// 0.005 filters an encoder's quantisation more but may dither there
+        /// (ARCHITECTURE.md, "Emulation modes").
         #[arg(long)]
         observer: Option<f64>,
         /// `virtual`: eq. (5) plus a speed PI on a virtual vehicle (robust);
