@@ -608,6 +608,10 @@ impl Plant {
     }
 
     /// Name, period (s) and start value of sampled signal `k`.
+    ///
+    /// # Panics
+    /// If `k` is not below [`Plant::sampled_count`] (so do the other
+    /// methods that take a sampled signal's index).
     pub fn sampled_signal(&self, k: usize) -> (&str, f64, f64) {
         let x = &self.sampled[k];
         (&x.name, x.period, x.start)
@@ -619,7 +623,9 @@ impl Plant {
     }
 
     /// Hold `v` in sampled signal `k` (to restart a run from a saved
-    /// point; [`Plant::sample`] is the sampling itself).
+    /// point, before the [`Simulation`](crate::Simulation) is made: it
+    /// does not restart an integrator); [`Plant::sample`] is the sampling
+    /// itself.
     pub fn set_held(&mut self, k: usize, v: f64) {
         self.inputs[self.n_given + k] = v;
     }
