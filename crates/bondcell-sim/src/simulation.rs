@@ -59,6 +59,9 @@ pub const EVENT_TOLERANCE: f64 = 1e-9;
 /// before, is chattering: the run stops with an error instead of crawling.
 const MAX_CLOSE_EVENTS: u32 = 100;
 
+/// Most samples a controller or a sampled signal may take in one run.
+const MAX_SAMPLES: f64 = 1e9;
+
 /// A plant, an integrator and the current time and state.
 #[derive(Debug)]
 pub struct Simulation {
@@ -486,6 +489,28 @@ impl Simulation {
                 return Err(SimError::Settings(
                     "a controller's period must be a positive number of seconds".into(),
                 ));
+            }
+        }
+        // A period far below the run's length would never finish: refused
+        // with the count it asks for.
+        let span = t_end - self.t;
+        let samples = |p: f64| span / p;
+        for c in controllers.iter() {
+            if samples(c.period()) > MAX_SAMPLES {
+                return Err(SimError::Settings(format!(
+                    "a controller sampled every {} s would run {:.1e} times over {span} s (at most {MAX_SAMPLES:.0e})",
+                    c.period(),
+                    samples(c.period())
+                )));
+            }
+        }
+        for j in 0..self.plant.sampled_count() {
+            let (name, p, _) = self.plant.sampled_signal(j);
+            if samples(p) > MAX_SAMPLES {
+                return Err(SimError::Settings(format!(
+                    "signal `{name}` sampled every {p} s would be taken {:.1e} times over {span} s (at most {MAX_SAMPLES:.0e})",
+                    samples(p)
+                )));
             }
         }
         let t0 = self.t;
