@@ -56,6 +56,29 @@ fn form(ast: &Ast) -> Form<'_> {
     }
 }
 
+/// `integ` or `sample` as the whole definition with the wrong number of
+/// arguments: the error that says what they take.
+fn wrong_arity(ast: &Ast) -> Option<ExprError> {
+    let AstKind::Call {
+        name,
+        name_span,
+        args,
+    } = &ast.kind
+    else {
+        return None;
+    };
+    let takes = match name.as_str() {
+        INTEGRAL => "its rate and, if it does not start at 0, its start: `integ(rate)` or `integ(rate, start)`",
+        SAMPLE => "the value, the period and, if it is not 0 before the first sample, the start: `sample(value, period)` or `sample(value, period, start)`",
+        _ => return None,
+    };
+    Some(ExprError::NotAllowed {
+        span: *name_span,
+        name: name.clone(),
+        reason: format!("it takes {takes}; here it has {} argument(s)", args.len()),
+    })
+}
+
 /// The kind of a signal's symbol, by its syntax alone (unparsable text is
 /// reported where it is lowered): an integral is a state, a sampled signal
 /// is held like an input between its samples.
@@ -178,7 +201,13 @@ impl Resolver<'_> {
         for (i, s) in b.signals.iter().enumerate() {
             let Some(ast) = &asts[i] else { continue };
             let source = match form(ast) {
-                Form::Plain => self.lower_signal(s, ast).map(SignalSource::Expr),
+                Form::Plain => match wrong_arity(ast) {
+                    Some(e) => {
+                        self.expression_error(s, e);
+                        None
+                    }
+                    None => self.lower_signal(s, ast).map(SignalSource::Expr),
+                },
                 Form::Integral { rate, start } => {
                     let rate = self.lower_signal(s, rate);
                     let start = self.lower_fixed(s, start, "the start of `integ(rate, start)`");

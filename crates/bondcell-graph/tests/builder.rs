@@ -279,3 +279,27 @@ fn sampled_signals_are_held_and_take_fixed_periods() {
         "{e:?}"
     );
 }
+
+#[test]
+fn integ_and_sample_with_the_wrong_arguments_say_what_they_take() {
+    let mut b = GraphBuilder::new();
+    resistor(&mut b);
+    b.signal("u", SignalText::Input)
+        .signal("a", SignalText::Expr("integ()".into()))
+        .signal("b", SignalText::Expr("sample(u)".into()))
+        .signal("c", SignalText::Expr("integ(u, 0, 1)".into()));
+    let e = errors(&b);
+    for (owner, says) in [
+        ("a", "integ(rate, start)`; here it has 0"),
+        ("b", "sample(value, period)`"),
+        ("c", "here it has 3"),
+    ] {
+        assert!(
+            e.iter().any(
+                |e| matches!(e, GraphError::Expression { owner: o, source, .. }
+                if o == owner && source.to_string().contains(says))
+            ),
+            "{owner}: {e:?}"
+        );
+    }
+}
