@@ -214,6 +214,30 @@ fn a_sampled_controller_in_a_model_file_is_stable_only_below_its_critical_period
 }
 
 #[test]
+fn an_engine_map_settles_where_it_meets_the_friction_line() {
+    // Between 400 and 600 rad/s at throttle 0.75 the map gives
+    // T = 70 − 50·s with s = (ω − 400)/200, the friction 0.15·ω = 60 + 30·s:
+    // s = 1/8, ω = 425 rad/s, p = J·ω = 85 N·m·s.
+    let j = json(&[
+        "simulate",
+        "models/engine_map.bg",
+        "--t-end",
+        "30",
+        "--input",
+        "throttle=0.75",
+        "--rtol",
+        "1e-10",
+        "--atol",
+        "1e-12",
+        "--json",
+    ]);
+    let p = j["final"]["flywheel.p"].as_f64().unwrap();
+    assert!((p - 85.0).abs() < 1e-6, "p = {p}");
+    let (_, text, _) = bondcell(&["equations", "models/engine_map.bg"]);
+    assert!(text.contains("T_map(flywheel.p/J_fw, throttle)"), "{text}");
+}
+
+#[test]
 fn inputs_over_time_come_from_a_csv_file_held_row_to_row() {
     let dir = std::env::temp_dir().join(format!("bondcell-inputs-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

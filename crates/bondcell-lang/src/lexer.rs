@@ -112,7 +112,7 @@ pub(crate) fn lex(text: &str) -> Lexed {
                     || matches!(
                         current.last(),
                         Some(Token {
-                            tok: Tok::Comma | Tok::Arrow,
+                            tok: Tok::Comma | Tok::Arrow | Tok::LBracket,
                             ..
                         })
                     );

@@ -33,7 +33,8 @@
 //! # The language
 //!
 //! One declaration per line. `#` starts a comment. A line that ends with
-//! `\`, `,` or `->` goes on with the next one. Names are ASCII identifiers;
+//! `\`, `,`, `->` or `[` goes on with the next one (a 2-D table's rows can
+//! stand one per line). Names are ASCII identifiers;
 //! `e`, `f`, `p`, `q`, `t` and `init` are reserved. Elements, parameters,
 //! signals, tables, ports, instances and named bonds share one namespace.
 //! Values are SI; a unit in brackets is documentation (kept for reports).

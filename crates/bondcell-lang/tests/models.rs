@@ -48,7 +48,7 @@ fn element_names(m: &Model) -> BTreeSet<String> {
 }
 
 /// (elements, bonds) expected for each file.
-const EXPECTED: [(&str, usize, usize); 18] = [
+const EXPECTED: [(&str, usize, usize); 19] = [
     ("fig1.bg", 11, 10),
     ("fig3_road.bg", 8, 7),
     ("fig5_cell.bg", 5, 4),
@@ -57,6 +57,7 @@ const EXPECTED: [(&str, usize, usize); 18] = [
     ("fig9_fixed.bg", 15, 14),
     ("road.bg", 8, 7),
     ("cell_motor.bg", 9, 8),
+    ("engine_map.bg", 4, 3),
     ("reference/mass_spring_damper.bg", 5, 4),
     ("reference/two_inertias.bg", 5, 4),
     ("reference/rigid_gear.bg", 7, 6),
