@@ -58,8 +58,20 @@ pub fn run(
     let rows = |m: &[f64], r: usize, c: usize| -> Vec<Vec<f64>> {
         (0..r).map(|i| m[i * c..(i + 1) * c].to_vec()).collect()
     };
+    // Sampled signals are held between samples: the linearisation is the
+    // continuous part with the sampled loop open.
+    let held: Vec<String> = (0..plant.sampled_count())
+        .map(|k| plant.sampled_signal(k).0.to_string())
+        .collect();
+    let note = (!held.is_empty()).then(|| {
+        format!(
+            "the sampled signals ({}) are held at their present values: these are the continuous part's modes with the sampled loop open, not the sampled closed loop's",
+            held.join(", ")
+        )
+    });
     if as_json {
         let out = json!({
+            "note": note,
             "model": path.display().to_string(),
             "t": t,
             "states": plant.state_names(),
@@ -76,6 +88,9 @@ pub fn run(
         });
         println!("{}", serde_json::to_string_pretty(&out).unwrap_or_default());
     } else {
+        if let Some(n) = &note {
+            println!("Note: {n}.");
+        }
         println!("States: {}", plant.state_names().join(", "));
         println!("A =");
         for r in rows(&lin.a, lin.n, lin.n) {
