@@ -116,6 +116,11 @@ enum Command {
         /// Parameter value, NAME=VALUE (repeatable).
         #[arg(long)]
         set: Vec<String>,
+        /// The sampled loop instead: the map over one sampling period of the
+        /// states and the sampled signals, its eigenvalues in the z-plane
+        /// (stable inside the unit circle).
+        #[arg(long)]
+        sampled: bool,
         /// Machine-readable output.
         #[arg(long)]
         json: bool,
@@ -385,8 +390,16 @@ fn main() -> ExitCode {
             state,
             input,
             set,
+            sampled,
             json,
-        } => commands::linearize::run(&file, at, &state, &input, &set, json),
+        } => commands::linearize::run(
+            &file,
+            at,
+            &state,
+            &input,
+            &set,
+            commands::linearize::View { sampled, json },
+        ),
         Command::Cycle {
             action: CycleAction::List,
         } => commands::cycle::list(),

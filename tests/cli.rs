@@ -202,6 +202,22 @@ fn a_sampled_controller_in_a_model_file_is_stable_only_below_its_critical_period
         ]);
         (j["final"]["v"].as_f64().unwrap() - 1.0).abs()
     };
+    // The period map of the sampled loop gives the same radius.
+    for (ts, stable) in [("0.25", true), ("4.5", false)] {
+        let j = json(&[
+            "linearize",
+            "models/reference/sampled_cruise.bg",
+            "--sampled",
+            "--set",
+            &format!("Ts={ts}"),
+            "--json",
+        ]);
+        let r = j["spectral_radius"].as_f64().unwrap();
+        let want = radius(ts.parse().unwrap());
+        assert!((r - want).abs() < 1e-6, "Ts = {ts}: {r} vs {want}");
+        assert_eq!(j["stable"].as_bool(), Some(stable));
+        assert_eq!(j["eigenvalues"].as_array().unwrap().len(), 4);
+    }
     let (code, out, _) = bondcell(&["check", "models/reference/sampled_cruise.bg"]);
     assert_eq!(code, 0);
     assert!(out.contains("Signal states (1, integ): z"), "{out}");

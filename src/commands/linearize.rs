@@ -8,6 +8,15 @@ use serde_json::json;
 use crate::exit::{Failure, Outcome, Status};
 use crate::model_file;
 
+/// What to show.
+#[derive(Clone, Copy, Debug)]
+pub struct View {
+    /// The sampled loop's period map instead of the continuous modes.
+    pub sampled: bool,
+    /// JSON instead of text.
+    pub json: bool,
+}
+
 /// Run `linearize` at time `t` with the given states and inputs (zero
 /// unless set).
 pub fn run(
@@ -16,8 +25,9 @@ pub fn run(
     states: &[String],
     inputs: &[String],
     set: &[String],
-    as_json: bool,
+    view: View,
 ) -> Outcome {
+    let as_json = view.json;
     let model = model_file::load(path)?;
     let sys = bondcell_equations::derive(&model.graph)
         .map_err(|e| Failure::model(format!("{}: no state equations: {e}", path.display())))?;
@@ -51,6 +61,9 @@ pub fn run(
             ))
         })?;
         u[i] = v;
+    }
+    if view.sampled {
+        return sampled(&plant, &x, &u, as_json);
     }
     let lin = linearize(&mut plant, t, &x, &u).map_err(|e| Failure::model(e.to_string()))?;
     let ev = eigenvalues(&lin.a, lin.n)
@@ -113,6 +126,55 @@ pub fn run(
                 e.damping()
             );
         }
+    }
+    Ok(Status::Ok)
+}
+
+/// The sampled loop's period map at `x`, the sampled signals held at their
+/// present values, inputs `u`.
+fn sampled(plant: &Plant, x: &[f64], u: &[f64], as_json: bool) -> Outcome {
+    let mut plant = plant.clone();
+    plant
+        .set_inputs(u)
+        .map_err(|e| Failure::usage(format!("bondcell linearize: {e}")))?;
+    let held: Vec<f64> = (0..plant.sampled_count()).map(|k| plant.held(k)).collect();
+    let map = bondcell_sim::period_map(&plant, x, &held)
+        .map_err(|e| Failure::model(format!("bondcell linearize --sampled: {e}")))?;
+    let radius = map.spectral_radius();
+    if as_json {
+        let out = json!({
+            "period": map.period,
+            "variables": map.names,
+            "phi": (0..map.names.len())
+                .map(|i| map.phi[i * map.names.len()..(i + 1) * map.names.len()].to_vec())
+                .collect::<Vec<_>>(),
+            "eigenvalues": map.eigenvalues.iter().map(|e| json!({
+                "re": e.re, "im": e.im, "magnitude": e.re.hypot(e.im),
+            })).collect::<Vec<_>>(),
+            "spectral_radius": radius,
+            "stable": radius < 1.0,
+        });
+        println!("{}", serde_json::to_string_pretty(&out).unwrap_or_default());
+    } else {
+        println!(
+            "Period map over {} s of {}:",
+            map.period,
+            map.names.join(", ")
+        );
+        println!("Eigenvalues (z-plane; |z| < 1 is stable):");
+        for e in &map.eigenvalues {
+            let sign = if e.im < 0.0 { '-' } else { '+' };
+            println!(
+                "  {:.6} {sign} {:.6}j   (|z| = {:.6})",
+                e.re,
+                e.im.abs(),
+                e.re.hypot(e.im)
+            );
+        }
+        println!(
+            "Spectral radius {radius:.6}: {}",
+            if radius < 1.0 { "stable" } else { "unstable" }
+        );
     }
     Ok(Status::Ok)
 }

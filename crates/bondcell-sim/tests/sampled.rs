@@ -250,3 +250,41 @@ fn stepping_by_hand_samples_like_run() {
     // The force held now is the one sampled at 7.25 s.
     assert_eq!(by_step.plant().held(1), trace.rows[trace.rows.len() - 1][2]);
 }
+
+#[test]
+fn the_period_map_gives_the_sampled_loops_modes() {
+    // The sampled PI on the car: the exact recursion's matrix, in closed
+    // form, against the map computed from the simulation. The held values
+    // add two modes at 0 (they are functions of the state at the sample).
+    let (m, b, kp, ki) = (1000.0f64, 50.0, 800.0, 200.0);
+    for ts in [0.25, 2.0, 4.5] {
+        let sys = derive(&sampled_cruise(ts)).unwrap();
+        let mut plant = Plant::new(&sys, &[], &[]).unwrap();
+        plant.set_inputs(&[1.0]).unwrap();
+        let map = bondcell_sim::period_map(&plant, &[0.0, 0.0], &[0.0, 0.0]).unwrap();
+        assert_eq!(map.period, ts);
+        assert_eq!(map.names, ["car.p", "z", "e_k", "F"]);
+        let a = (-b * ts / m).exp();
+        let g = (1.0 - a) / b;
+        // In (v, z): v' = (a − g·kp)·v + g·ki·z + …, z' = z − ts·v + …
+        let (p, q, r, s) = (a - g * kp, g * ki, -ts, 1.0);
+        let (tr, det) = (p + s, p * s - q * r);
+        let disc = tr * tr - 4.0 * det;
+        let radius = if disc < 0.0 {
+            det.sqrt()
+        } else {
+            (tr.abs() + disc.sqrt()) / 2.0
+        };
+        assert!(
+            (map.spectral_radius() - radius).abs() < 1e-6,
+            "Ts = {ts}: {} vs {radius}",
+            map.spectral_radius()
+        );
+        let zeros = map
+            .eigenvalues
+            .iter()
+            .filter(|e| e.re.hypot(e.im) < 1e-6)
+            .count();
+        assert_eq!(zeros, 2, "Ts = {ts}: {:?}", map.eigenvalues);
+    }
+}
