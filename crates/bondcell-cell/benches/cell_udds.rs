@@ -6,8 +6,9 @@
 //! The loop is a competent hand-writer's: fixed-size arrays, everything
 //! inlined, no allocation, and the same `tanh` as the compiled model
 //! ([`bondcell_sim::math::tanh`], the interpreter's and the native code's
-//! instead of libm's). The model hoists nothing out of the stages, so
-//! neither does the loop. Beyond the loop the model run locates state
+//! instead of libm's), skipping the brakes' fade when they are off as the
+//! compiled model's fused `a·tanh(x)` does. The model hoists nothing out
+//! of the stages, so neither does the loop. Beyond the loop the model run locates state
 //! events, records a trace at 1 Hz and logs every decision and every cell
 //! command (1.4 million of them).
 //!
@@ -31,6 +32,17 @@ use bondcell_vehicle::{HevController, RunOptions, Vehicle, BRAKE_FADE_SPEED};
 /// States: cell momentum, battery charge, angle, five energy meters.
 const N: usize = 8;
 
+/// `a·tanh(x)` as the compiled model computes it: the tanh skipped when
+/// the factor is zero (the brakes are off most of a cycle), the same bits.
+#[inline(always)]
+fn scaled_tanh(a: f64, x: f64) -> f64 {
+    if a == 0.0 && x.is_finite() {
+        a * x
+    } else {
+        a * tanh(x)
+    }
+}
+
 fn rates(v: &Vehicle, c: &CellSpec, x: &[f64; N], u: &[f64; 5], dx: &mut [f64; N]) {
     let w = x[0] / c.inertia;
     let ratio = u[3] * v.final_drive;
@@ -43,7 +55,7 @@ fn rates(v: &Vehicle, c: &CellSpec, x: &[f64; N], u: &[f64; 5], dx: &mut [f64; N
         0.0
     };
     let t_em = u[1].max(-v.motor.max_generating).min(v.motor.max_motoring);
-    let t_brake = u[2].max(0.0).min(v.max_brake_torque) * tanh(w / BRAKE_FADE_SPEED);
+    let t_brake = scaled_tanh(u[2].max(0.0).min(v.max_brake_torque), w / BRAKE_FADE_SPEED);
     let shaft = (t_ice + t_em) * ratio - t_brake;
     dx[0] = shaft - c.loss * w - u[4];
     let b = &v.battery;
@@ -78,7 +90,8 @@ fn shaft_torque(v: &Vehicle, x: &[f64; N], c: &CellSpec, u: &[f64; 5]) -> f64 {
         0.0
     };
     let t_em = u[1].max(-v.motor.max_generating).min(v.motor.max_motoring);
-    (t_ice + t_em) * ratio - u[2].max(0.0).min(v.max_brake_torque) * tanh(w / BRAKE_FADE_SPEED)
+    (t_ice + t_em) * ratio
+        - scaled_tanh(u[2].max(0.0).min(v.max_brake_torque), w / BRAKE_FADE_SPEED)
 }
 
 fn interp(x: &[f64], y: &[f64], v: f64) -> f64 {

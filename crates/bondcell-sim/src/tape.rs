@@ -25,6 +25,10 @@ enum Op {
     Call(Func, u32),
     /// `tanh` is [`crate::math::tanh`], not libm's.
     Tanh(u32),
+    /// `a·tanh(x)`, the tanh skipped when `a` is zero and `x` finite (then
+    /// `a·x` has the same bits): a friction fade times a command that is
+    /// often zero.
+    MulTanh(u32, u32),
     Min(u32, u32),
     Max(u32, u32),
     Compare(Cmp, u32, u32),
@@ -82,9 +86,29 @@ impl Tape {
                 }
             }
         }
+        // A tanh used once, by a product, is computed inside it (and
+        // skipped when the other factor is zero): `product → (factor, x)`.
+        let mut scaled_tanh: FastMap<ExprId, (ExprId, ExprId)> = FastMap::default();
+        for &id in &order {
+            if let Node::Mul(a, b) = pool.node(id) {
+                for (factor, t) in [(a, b), (b, a)] {
+                    if let (Node::Call(Func::Tanh, x), Some(1)) = (pool.node(t), uses.get(&t)) {
+                        if factor != t {
+                            scaled_tanh.insert(id, (factor, x));
+                            break;
+                        }
+                    }
+                }
+            }
+        }
         // Skip exactly the negation each subtraction absorbed: in `-a + -b`
         // only one of the two is folded, the other is computed.
         let mut skip: FastMap<ExprId, ()> = FastMap::default();
+        for (&product, &(factor, _)) in &scaled_tanh {
+            if let Node::Mul(a, b) = pool.node(product) {
+                skip.insert(if a == factor { b } else { a }, ());
+            }
+        }
         for (&sum, &(_, inner)) in &fused {
             if let Node::Add(a, b) = pool.node(sum) {
                 for n in [a, b] {
@@ -96,9 +120,9 @@ impl Tape {
             }
         }
         let effective = |id: ExprId| -> Vec<ExprId> {
-            match fused.get(&id) {
-                Some(&(x, y)) => vec![x, y],
-                None => pool.node(id).operands().as_slice().to_vec(),
+            match (fused.get(&id), scaled_tanh.get(&id)) {
+                (Some(&(x, y)), _) | (None, Some(&(x, y))) => vec![x, y],
+                (None, None) => pool.node(id).operands().as_slice().to_vec(),
             }
         };
         // Last use of each node, to free its register after.
@@ -166,6 +190,10 @@ impl Tape {
                     Op::Sub(r(x), r(y))
                 }
                 Node::Add(a, b) => Op::Add(r(a), r(b)),
+                Node::Mul(..) if scaled_tanh.contains_key(&id) => {
+                    let (factor, x) = scaled_tanh[&id];
+                    Op::MulTanh(r(factor), r(x))
+                }
                 Node::Mul(a, b) if a == b => Op::Square(r(a)),
                 Node::Mul(a, b) => Op::Mul(r(a), r(b)),
                 Node::Div(a, b) => Op::Div(r(a), r(b)),
@@ -261,6 +289,14 @@ impl Tape {
                 Op::Powf(a, b) => v(a).powf(v(b)),
                 Op::Call(f, a) => f.apply(v(a)),
                 Op::Tanh(a) => crate::math::tanh(v(a)),
+                Op::MulTanh(a, x) => {
+                    let (a, x) = (v(a), v(x));
+                    if a == 0.0 && x.is_finite() {
+                        a * x
+                    } else {
+                        a * crate::math::tanh(x)
+                    }
+                }
                 Op::Min(a, b) => v(a).min(v(b)),
                 Op::Max(a, b) => v(a).max(v(b)),
                 Op::Compare(c, a, b) => f64::from(u8::from(c.holds(v(a), v(b)))),

@@ -1008,3 +1008,47 @@ fn an_unwritable_cache_falls_back_to_the_temporary_directory() {
         .path()
         .starts_with(std::env::temp_dir()));
 }
+
+#[test]
+fn a_product_with_tanh_skips_it_at_zero_with_the_same_bits() {
+    // `a·tanh(x)` with the tanh used only there is fused (computed inside
+    // the product, skipped when `a` is zero and `x` finite); both backends
+    // must give the bits of the plain product everywhere.
+    let mut pool = ExprPool::new();
+    let (a, x) = (
+        pool.symbol("a", SymbolKind::Input),
+        pool.symbol("x", SymbolKind::State),
+    );
+    let (ea, ex) = (pool.sym(a), pool.sym(x));
+    let t = pool.call(Func::Tanh, ex);
+    let fused = pool.mul(ea, t);
+    let specials = [
+        0.0,
+        -0.0,
+        1.0,
+        -2.5,
+        1e-300,
+        -1e-300,
+        25.0,
+        -25.0,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+    ];
+    let points: Vec<Vec<f64>> = specials
+        .iter()
+        .flat_map(|&va| specials.iter().map(move |&vx| vec![va, vx]))
+        .collect();
+    let results = both(&pool, &[a, x], &[fused], &points);
+    assert_bit_exact("a*tanh(x)", &points, &results);
+    for (p, (interp, _)) in points.iter().zip(&results) {
+        let want = p[0] * bondcell_sim::math::tanh(p[1]);
+        assert!(
+            interp[0].to_bits() == want.to_bits() || (interp[0].is_nan() && want.is_nan()),
+            "a = {}, x = {}: {} vs {want}",
+            p[0],
+            p[1],
+            interp[0]
+        );
+    }
+}

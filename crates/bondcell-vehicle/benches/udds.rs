@@ -7,8 +7,10 @@
 //! The baseline is what a competent hand-writer would write for these
 //! equations: fixed-size arrays, everything inlined, and the same `tanh`
 //! as the compiled model ([`bondcell_sim::math::tanh`], which both the
-//! interpreter and the native code use instead of libm's): a faster
-//! function on one side only would flatter the ratio. The compiled model
+//! interpreter and the native code use instead of libm's), and the same
+//! skip of a friction fade's tanh when its factor is zero (the compiled
+//! model fuses `a·tanh(x)` so): a faster function or a shortcut on one
+//! side only would flatter the ratio. The compiled model
 //! hoists nothing out of the stages, so neither does the loop. What the
 //! model run does beyond the loop is part of the product: it locates the
 //! state events of its switching functions (engine idle and top speed),
@@ -88,8 +90,10 @@ fn forces(v: &Vehicle, speed: f64, u: &[f64; 5]) -> Forces {
         0.0
     };
     let t_em = u[1].max(-v.motor.max_generating).min(v.motor.max_motoring);
-    let t_brake =
-        u[2].max(0.0).min(v.max_brake_torque) * tanh(w_w / bondcell_vehicle::BRAKE_FADE_SPEED);
+    let t_brake = scaled_tanh(
+        u[2].max(0.0).min(v.max_brake_torque),
+        w_w / bondcell_vehicle::BRAKE_FADE_SPEED,
+    );
     Forces {
         t_ice,
         t_em,
@@ -97,9 +101,20 @@ fn forces(v: &Vehicle, speed: f64, u: &[f64; 5]) -> Forces {
         w_w,
         w_e,
         tyre: ((t_ice + t_em) * ratio - t_brake) / v.wheel_radius,
-        roll: a * tanh(speed / STANDSTILL_SPEED) + b * speed,
+        roll: scaled_tanh(a, speed / STANDSTILL_SPEED) + b * speed,
         aero: c * speed * speed.abs(),
         slope: v.mass * v.gravity * u[4].atan().sin(),
+    }
+}
+
+/// `a·tanh(x)` as the compiled model computes it: the tanh skipped when
+/// the factor is zero (the brakes are off most of a cycle), the same bits.
+#[inline(always)]
+fn scaled_tanh(a: f64, x: f64) -> f64 {
+    if a == 0.0 && x.is_finite() {
+        a * x
+    } else {
+        a * tanh(x)
     }
 }
 

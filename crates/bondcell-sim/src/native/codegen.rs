@@ -14,7 +14,7 @@ use std::fmt::Write;
 use bondcell_expr::{Cmp, ExprId, ExprPool, FastMap, Func, Node, Symbol, Table, TableId};
 
 /// Bump when the generated code changes meaning: it is part of the cache key.
-pub(crate) const CODEGEN_VERSION: u64 = 2;
+pub(crate) const CODEGEN_VERSION: u64 = 3;
 
 /// From this many constant outputs on, a function copies them from a
 /// static array.
@@ -125,9 +125,45 @@ impl<'p> Module<'p> {
             .filter(|r| !table || folded(r).is_none())
             .collect();
         let order = pool.reachable(&computed);
+        // The tape's fusion, the same bits: a tanh used once, by a product,
+        // is computed inside it, skipped when the other factor is zero.
+        let mut uses: std::collections::HashMap<ExprId, u32> = std::collections::HashMap::new();
         for &id in &order {
+            for &o in pool.node(id).operands().as_slice() {
+                *uses.entry(o).or_insert(0) += 1;
+            }
+        }
+        for r in &computed {
+            *uses.entry(*r).or_insert(0) += 1;
+        }
+        let mut scaled_tanh: std::collections::HashMap<ExprId, (ExprId, ExprId)> =
+            std::collections::HashMap::new();
+        let mut inside: std::collections::HashSet<ExprId> = std::collections::HashSet::new();
+        for &id in &order {
+            if let Node::Mul(a, b) = pool.node(id) {
+                for (factor, t) in [(a, b), (b, a)] {
+                    if let (Node::Call(Func::Tanh, x), Some(1)) = (pool.node(t), uses.get(&t)) {
+                        if factor != t {
+                            scaled_tanh.insert(id, (factor, x));
+                            inside.insert(t);
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        for &id in &order {
+            if inside.contains(&id) {
+                continue;
+            }
             let n = |e: ExprId| format!("n{}", e.index());
             let rhs = match pool.node(id) {
+                Node::Mul(..) if scaled_tanh.contains_key(&id) => {
+                    self.uses_tanh = true;
+                    let (factor, x) = scaled_tanh[&id];
+                    let (f, x) = (n(factor), n(x));
+                    format!("({f} == 0.0 && isfinite({x})) ? {f} * {x} : {f} * bc_tanh({x})")
+                }
                 Node::Const(bits) => literal(f64::from_bits(bits)),
                 Node::Sym(sym) => match self.sources.get(&sym) {
                     Some(src) => src.clone(),
