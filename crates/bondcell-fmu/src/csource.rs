@@ -11,9 +11,19 @@ use bondcell_sim::NativeModule;
 use crate::layout::Layout;
 use crate::Kind;
 
-/// The hand-written fmi2 runtime; the model data goes at its
+/// The hand-written fmi2 runtime; the FMI types go at its
+/// `@@FMI2_TYPES@@` marker ([`FMI2_TYPES`]), the model data at its
 /// `@@MODEL_DATA@@` marker.
 pub const RUNTIME: &str = include_str!("runtime.c");
+
+/// The FMI 2.0 types and the export attribute, shared by this runtime and
+/// the cell controller's ([`crate::cell`]).
+pub const FMI2_TYPES: &str = include_str!("fmi2_types.c");
+
+/// `runtime` with the FMI types spliced in.
+pub(crate) fn with_fmi2_types(runtime: &str) -> String {
+    runtime.replacen("/* @@FMI2_TYPES@@ */\n", FMI2_TYPES, 1)
+}
 
 /// Value-reference ranges (value reference = model-variable index − 1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -312,7 +322,7 @@ pub fn fmu_c(layout: &Layout, kind: Kind, guid: &str, model_name: &str, substep:
     );
     format!(
         "{header}{}",
-        RUNTIME.replacen("/* @@MODEL_DATA@@ */\n", &d, 1)
+        with_fmi2_types(RUNTIME).replacen("/* @@MODEL_DATA@@ */\n", &d, 1)
     )
 }
 
@@ -332,5 +342,12 @@ mod tests {
     #[test]
     fn the_runtime_has_its_marker() {
         assert_eq!(RUNTIME.matches("/* @@MODEL_DATA@@ */\n").count(), 1);
+        assert_eq!(RUNTIME.matches("/* @@FMI2_TYPES@@ */\n").count(), 1);
+        assert_eq!(
+            crate::cell::CELL_RUNTIME
+                .matches("/* @@FMI2_TYPES@@ */\n")
+                .count(),
+            1
+        );
     }
 }

@@ -427,18 +427,21 @@ impl Plant {
         };
         let blocks = blocks
             .into_iter()
-            .map(|(first, unknowns, roots)| NewtonBlock {
-                names: unknowns
-                    .iter()
-                    .map(|u| pool.symbol_name(*u).to_string())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                unknowns: (first..first + unknowns.len()).collect(),
-                regs: Vec::new(),
-                rj: vec![0.0; unknowns.len() * (1 + unknowns.len())],
-                step: vec![0.0; unknowns.len()],
-                matrix: vec![0.0; unknowns.len() * unknowns.len()],
-                tape: Tape::compile(&pool, &vars, &roots),
+            .map(|(first, unknowns, roots)| {
+                let (n, tape) = (unknowns.len(), Tape::compile(&pool, &vars, &roots));
+                NewtonBlock {
+                    names: unknowns
+                        .iter()
+                        .map(|u| pool.symbol_name(*u).to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    unknowns: (first..first + n).collect(),
+                    regs: tape.registers(),
+                    rj: vec![0.0; n * (1 + n)],
+                    step: vec![0.0; n],
+                    matrix: vec![0.0; n * n],
+                    tape,
+                }
             })
             .collect::<Vec<_>>();
         let groups = group_indices
@@ -474,12 +477,13 @@ impl Plant {
                 )));
             }
             let value = fold(&mut pool, &[x.value]);
+            let value = Tape::compile(&pool, &vars, &value);
             sampled.push(Sampled {
                 name,
                 period,
                 start,
-                value: Tape::compile(&pool, &vars, &value),
-                regs: Vec::new(),
+                regs: value.registers(),
+                value,
             });
         }
         let mut inputs = vec![0.0; n_inputs];
@@ -635,9 +639,6 @@ impl Plant {
     /// non-finite one is an error naming the signal, and nothing is held.
     pub fn sample(&mut self, k: usize, t: f64, x: &[f64]) -> Result<f64, SimError> {
         let mut regs = std::mem::take(&mut self.sampled[k].regs);
-        if regs.is_empty() {
-            regs = self.sampled[k].value.registers();
-        }
         Self::load(&mut regs, self.n_states, x, &self.inputs, t);
         if !self.blocks.is_empty() {
             // The nonlinear loops at (t, x), from their last solution, in
@@ -680,9 +681,6 @@ impl Plant {
         for (bi, block) in self.blocks.iter_mut().enumerate() {
             let n = block.unknowns.len();
             let native = self.native.as_ref().map(|k| &k.blocks[bi]);
-            if native.is_none() && block.regs.is_empty() {
-                block.regs = block.tape.registers();
-            }
             let mut ok = false;
             for _ in 0..50 {
                 match native {

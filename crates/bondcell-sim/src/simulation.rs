@@ -84,9 +84,9 @@ pub struct Simulation {
     events: u64,
     close_events: u32,
     last_event: f64,
-    /// The model's sampled signals: period, and the index `k` of the next
+    /// For each of the model's sampled signals, the index `k` of its next
     /// sample (at `k·period`, from t = 0).
-    samples: Vec<(f64, u64)>,
+    next_k: Vec<u64>,
 }
 
 impl Simulation {
@@ -112,14 +112,11 @@ impl Simulation {
         let mut g = vec![0.0; plant.switching_count()];
         plant.switching(t0, x0, &mut g);
         // The first sample of each sampled signal at or after the start.
-        let samples = (0..plant.sampled_count())
-            .map(|j| {
-                let p = plant.sampled_signal(j).1;
-                (p, (t0 / p - 1e-9).ceil().max(0.0) as u64)
-            })
+        let next_k = (0..plant.sampled_count())
+            .map(|j| (t0 / plant.sampled_signal(j).1 - 1e-9).ceil().max(0.0) as u64)
             .collect();
         Ok(Simulation {
-            samples,
+            next_k,
             g,
             g_end: Vec::new(),
             scratch: None,
@@ -211,12 +208,11 @@ impl Simulation {
     fn take_samples(&mut self) -> Result<(), SimError> {
         let mut changed = false;
         let now = self.t + 1e-12 * self.t.abs().max(1.0);
-        for j in 0..self.samples.len() {
-            let (p, k) = self.samples[j];
-            if k as f64 * p <= now {
+        for j in 0..self.next_k.len() {
+            if self.sample_time(j) <= now {
                 let before = self.plant.held(j);
                 changed |= self.plant.sample(j, self.t, &self.x)? != before;
-                self.samples[j].1 = k + 1;
+                self.next_k[j] += 1;
             }
         }
         if changed {
@@ -226,11 +222,15 @@ impl Simulation {
         Ok(())
     }
 
+    /// When sampled signal `j` is next taken.
+    fn sample_time(&self, j: usize) -> f64 {
+        self.next_k[j] as f64 * self.plant.sampled_signal(j).1
+    }
+
     /// The next instant at which a sampled signal is taken.
     fn next_sample(&self) -> f64 {
-        self.samples
-            .iter()
-            .map(|&(p, k)| k as f64 * p)
+        (0..self.next_k.len())
+            .map(|j| self.sample_time(j))
             .fold(f64::INFINITY, f64::min)
     }
 
