@@ -111,6 +111,11 @@ pub const SHIPPED_CELLS: &[Shipped] = &[
         path: "cells/paper_cell_constant_loss.toml",
         text: include_str!("../../../cells/paper_cell_constant_loss.toml"),
     },
+    Shipped {
+        name: "passenger_car_cell",
+        path: "cells/passenger_car_cell.toml",
+        text: include_str!("../../../cells/passenger_car_cell.toml"),
+    },
 ];
 
 /// Every rig file in `cells/` (a rig is a test cell of its own kind: two
