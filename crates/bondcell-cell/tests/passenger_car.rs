@@ -61,7 +61,11 @@ fn fusion_on_its_cell_follows_the_road_through_brake_holds_launches_and_shifts()
 #[test]
 #[ignore = "three whole cycles at 5 kHz; run with --ignored"]
 fn fusion_on_its_cell_follows_the_road_over_udds_hwfet_and_us06() {
-    for cycle in [StandardCycle::Udds, StandardCycle::Hwfet, StandardCycle::Us06] {
+    for cycle in [
+        StandardCycle::Udds,
+        StandardCycle::Hwfet,
+        StandardCycle::Us06,
+    ] {
         let e = fusion_on_cell(&cycle.load());
         assert!(e < 0.01, "{}: max speed error {e} km/h", cycle.name());
     }

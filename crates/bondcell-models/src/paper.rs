@@ -3,8 +3,42 @@
 //! Veh. Technol. 54(3), 2005.
 
 use bondcell_graph::{BondGraph, ElementKind as K, GraphBuilder, LawText as L, SignalText};
+use bondcell_spec::{paper_cell, paper_hev, CellLoss, RoadLoad};
 
 use crate::finish;
+
+/// Table I's road as the paper writes it, from `vehicles/paper_hev.toml`:
+/// `(M, r_w, k, g, ρ, Cw·A, final drive)`.
+fn table_i() -> (f64, f64, f64, f64, f64, f64, f64) {
+    let v = paper_hev();
+    let RoadLoad::Physical {
+        rolling_coefficient,
+        drag_area,
+        air_density,
+    } = v.road_load
+    else {
+        panic!("vehicles/paper_hev.toml gives Table I's road in its physical form");
+    };
+    let b = &v.body;
+    (
+        b.test_mass,
+        b.wheel_radius,
+        rolling_coefficient,
+        b.gravity,
+        air_density,
+        drag_area,
+        v.transmission.final_drive,
+    )
+}
+
+/// Table II's cell, from `cells/paper_cell.toml`: `(J_cell, R1cell)`.
+fn table_ii() -> (f64, f64) {
+    let c = paper_cell();
+    let CellLoss::Viscous(r) = c.machine.loss else {
+        panic!("cells/paper_cell.toml reads Table II's R1cell as a viscous loss");
+    };
+    (c.machine.inertia, r)
+}
 
 /// A function that builds one of the models.
 pub type Builder = fn() -> BondGraph;
@@ -64,15 +98,15 @@ pub fn fig1() -> BondGraph {
 /// car moves forward, and a friction (never a push) when it does not.
 pub fn fig3_road() -> BondGraph {
     let mut b = GraphBuilder::new();
-    b.parameter("M", 1300.0)
-        .parameter("r_w", 0.32)
-        .parameter("k", 0.013)
-        .parameter("g", 9.8)
-        .parameter("rho", 1.2)
-        .parameter("Cw", 0.4)
-        .parameter("A", 2.0)
+    let (m, r_w, k, g, rho, cw_a, fd) = table_i();
+    b.parameter("M", m)
+        .parameter("r_w", r_w)
+        .parameter("k", k)
+        .parameter("g", g)
+        .parameter("rho", rho)
+        .parameter("CwA", cw_a)
         .parameter("alpha", 0.0)
-        .parameter("fd", 3.89);
+        .parameter("fd", fd);
     b.signal("T_ice", SignalText::Input)
         .signal("T_em", SignalText::Input)
         .signal("T_brake", SignalText::Input)
@@ -87,7 +121,7 @@ pub fn fig3_road() -> BondGraph {
         .element(K::One, "body", L::None)
         .element(K::I, "I1", L::value("M"))
         .element(K::R, "R1", L::effort("k*M*g*sign(f)"))
-        .element(K::R, "R2", L::effort("0.5*rho*Cw*A*f*abs(f)"))
+        .element(K::R, "R2", L::effort("0.5*rho*CwA*f*abs(f)"))
         .element(K::Se, "Se2", L::value("M*g*sin(alpha)"));
     b.bond("MSe1", "engine")
         .bond("MSe2", "engine")
@@ -104,12 +138,13 @@ pub fn fig3_road() -> BondGraph {
 }
 
 /// Fig. 5 with Table II: the powertrain as a modulated torque on the cell
-/// shaft, the cell inertia I1cell (J_cell = 0.252 kg·m²), its losses R1cell
-/// (1.2 N·m·s/rad) and the cell torque MSe5 against the powertrain:
+/// shaft, the cell inertia I1cell (`J_cell`), its losses R1cell (both from
+/// `cells/paper_cell.toml`) and the cell torque MSe5 against the powertrain:
 /// `J_cell·ω̇ = e(PWT) − e(R1cell) − Se2cell`, eq. (3).
 pub fn fig5_cell() -> BondGraph {
     let mut b = GraphBuilder::new();
-    b.parameter("J_cell", 0.252).parameter("R_cell", 1.2);
+    let (j_cell, r_cell) = table_ii();
+    b.parameter("J_cell", j_cell).parameter("R_cell", r_cell);
     b.signal("T_pwt", SignalText::Input)
         .signal("T_cell", SignalText::Input);
     b.element(K::MSe, "PWT", L::value("T_pwt"))
@@ -130,8 +165,9 @@ pub fn fig5_cell() -> BondGraph {
 /// I1cell. Rs and K_T from Table III; Ls, J1 and Rm are assumed values.
 pub fn fig8b_dc_machine() -> BondGraph {
     let mut b = GraphBuilder::new();
-    b.parameter("J_cell", 0.252)
-        .parameter("R_cell", 1.2)
+    let (j_cell, r_cell) = table_ii();
+    b.parameter("J_cell", j_cell)
+        .parameter("R_cell", r_cell)
         .parameter("Rs_v", 0.5)
         .parameter("Ls_v", 0.01)
         .parameter("K_T", 0.56)
@@ -168,12 +204,15 @@ pub fn fig8b_dc_machine() -> BondGraph {
 
 fn fig9(with_powertrain_inertia: bool) -> BondGraph {
     let mut b = GraphBuilder::new();
-    b.parameter("J_pt", 133.0)
+    let (m, r_w, ..) = table_i();
+    let (j_cell, _) = table_ii();
+    // The car's inertia seen at the wheel shaft, M·r_w² (133 kg·m²).
+    b.parameter("J_pt", m * r_w * r_w)
         .parameter("C_shaft", 1.0 / 5000.0)
         .parameter("Rs_v", 0.5)
         .parameter("Ls_v", 0.01)
         .parameter("K_T", 0.56)
-        .parameter("J_cell", 0.252)
+        .parameter("J_cell", j_cell)
         .parameter("J1_v", 0.06)
         .parameter("Rm_v", 1.6 / 188.5)
         .parameter("V0", 125.0);

@@ -77,3 +77,73 @@ fn fig8b_built_in_has_the_files_machine() {
         assert!((sys.pool().eval(*eq, &v) - 0.312).abs() < 1e-12);
     }
 }
+
+/// The model files are examples in the model language and state their
+/// parameters themselves; where a parameter is one of Tables I and II it
+/// must be the data files' value (vehicles/paper_hev.toml,
+/// cells/paper_cell.toml), so that the two never drift apart.
+#[test]
+fn the_model_files_state_tables_i_and_ii_as_the_data_files_do() {
+    use bondcell_spec::{paper_cell, paper_hev, CellLoss, RoadLoad};
+    let car = paper_hev();
+    let cell = paper_cell();
+    let RoadLoad::Physical {
+        rolling_coefficient,
+        drag_area,
+        air_density,
+    } = car.road_load
+    else {
+        panic!("paper_hev.toml: physical road load")
+    };
+    let CellLoss::Viscous(r_cell) = cell.machine.loss else {
+        panic!("paper_cell.toml: viscous loss")
+    };
+    let table_i = [
+        ("M", car.body.test_mass),
+        ("r_w", car.body.wheel_radius),
+        ("k", rolling_coefficient),
+        ("g", car.body.gravity),
+    ];
+    let half_rho_cw_a = 0.5 * air_density * drag_area;
+    let table_ii = [("J_cell", cell.machine.inertia), ("R_cell", r_cell)];
+    let mut checked = 0;
+    for name in [
+        "fig3_road",
+        "fig5_cell",
+        "fig8b_dc_machine",
+        "fig9_extended_cell",
+        "fig9_fixed",
+        "cell_motor",
+        "road",
+        "reference/inertia_emulation",
+    ] {
+        let path = format!("{}/../../models/{name}.bg", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).expect("model file");
+        let model = bondcell_lang::load(&path, &text).unwrap_or_else(|e| panic!("{path}: {e:?}"));
+        let find = |p: &str| {
+            model
+                .parameter(p)
+                .or_else(|| model.parameter(&format!("car.{p}")))
+        };
+        for (p, want) in table_i.iter().chain(&table_ii) {
+            if let Some(got) = find(p) {
+                assert_eq!(got, *want, "{name}.bg: {p}");
+                checked += 1;
+            }
+        }
+        if let Some(got) = find("half_rho_Cw_A") {
+            assert!((got - half_rho_cw_a).abs() < 1e-12, "{name}.bg: ½ρ·Cw·A");
+            checked += 1;
+        }
+        if let (Some(rho), Some(cw), Some(a)) = (find("rho"), find("Cw"), find("A")) {
+            assert_eq!(rho, air_density, "{name}.bg: rho");
+            assert!((cw * a - drag_area).abs() < 1e-12, "{name}.bg: Cw·A");
+            checked += 2;
+        }
+        if let Some(j) = find("J") {
+            assert_eq!(j, cell.machine.inertia, "{name}.bg: J (the cell's)");
+            checked += 1;
+        }
+    }
+    assert!(checked >= 25, "only {checked} parameters compared");
+}

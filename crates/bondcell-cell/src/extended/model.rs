@@ -40,7 +40,7 @@ impl DcMachine {
             inductance: 1e-3,
             torque_constant: 2.5,
             rotor_inertia: 0.2,
-            friction: 1.2,
+            friction: bondcell_cellctl::paper::TABLE_II_VISCOUS_LOSS,
             max_voltage: 700.0,
         }
     }
@@ -132,7 +132,7 @@ pub struct ExtendedSpec {
 pub const SHAFT_DAMPING_RATIO: f64 = 0.02;
 
 impl ExtendedSpec {
-    /// The Table II cell (`J_cell = 0.252 kg·m²` = rotor 0.2 + hub 0.052,
+    /// The Table II cell (its `J_cell` = rotor 0.2 + the hub and flange,
     /// `R1cell = 1.2` as the rotor's `Rm`) with the machine of
     /// [`DcMachine::table_ii`], its current loop at 20 kHz with 1 kHz
     /// bandwidth, on a shaft of stiffness `stiffness` (N·m/rad, damping
@@ -141,8 +141,9 @@ impl ExtendedSpec {
     /// see [`crate::MapConfig`]).
     pub fn table_ii(powertrain_inertia: f64, stiffness: f64) -> ExtendedSpec {
         let machine = DcMachine::table_ii();
-        let hub = 0.052;
-        let j_cell = hub + machine.rotor_inertia;
+        // Table II's J_cell less the machine's assumed rotor: 0.052 kg·m².
+        let j_cell = bondcell_cellctl::paper::TABLE_II_INERTIA;
+        let hub = j_cell - machine.rotor_inertia;
         ExtendedSpec {
             powertrain_inertia,
             hub_inertia: hub,

@@ -15,11 +15,13 @@ int main(void)
     bc_cell_controller ctl; /* the caller owns the storage */
     bc_cell_config cfg;
     char why[128];
-    double omega = 0.0, applied = 0.0;
-    const double j = 0.252, r = 1.2, e = 500.0, h = 1e-5;
+    double omega = 0.0, applied = 0.0, j, r;
+    const double e = 500.0, h = 1e-5;
     int k, i;
 
     bc_cell_config_table_ii(&cfg);
+    j = cfg.cell_inertia; /* the simulated shaft is Table II's cell */
+    r = cfg.cell_loss;
     cfg.mode = BC_CELL_MODE_VIRTUAL_VEHICLE;
     cfg.kp = 0.25 * cfg.cell_inertia / cfg.period; /* Mode::virtual_vehicle's gains */
     cfg.ki = cfg.kp * cfg.kp / (4.0 * cfg.cell_inertia);

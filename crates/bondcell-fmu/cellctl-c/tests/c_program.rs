@@ -7,7 +7,8 @@ mod common;
 
 use std::process::Command;
 
-use bondcell_cellctl::{CellController, Config, Measurement, Mode, Standstill, TorqueSource};
+use bondcell_cellctl::paper::TABLE_II_INERTIA;
+use bondcell_cellctl::{CellController, Config, Loss, Measurement, Mode, Standstill, TorqueSource};
 use bondcell_cellctl_c::{BcCellCommand, BcCellConfig, BcCellMeasurement};
 
 fn bytes_of<T>(v: &[T]) -> Vec<u8> {
@@ -47,7 +48,7 @@ fn closed_loop(
     reset: usize,
 ) -> (Vec<BcCellMeasurement>, Vec<BcCellCommand>) {
     let mut ctl = CellController::new(cfg).unwrap();
-    let (j, r) = (cfg.cell.inertia, 1.2);
+    let (j, r) = (cfg.cell.inertia, table_ii_loss());
     let (mut omega, mut applied) = (0.0f64, 0.0);
     let mut ms = Vec::with_capacity(n);
     let mut cmds = Vec::with_capacity(n);
@@ -105,7 +106,7 @@ fn a_c_program_reproduces_the_rust_steps_exactly() {
         ("eq. 5", Config::table_ii()),
         (
             "virtual vehicle",
-            Config::table_ii().with_mode(Mode::virtual_vehicle(0.252, 1e-3)),
+            Config::table_ii().with_mode(Mode::virtual_vehicle(TABLE_II_INERTIA, 1e-3)),
         ),
         ("observer, Table II standstill, 3 % grade", observer),
     ];
@@ -206,9 +207,9 @@ fn the_c_example_matches_the_rust_loop() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let cfg = Config::table_ii().with_mode(Mode::virtual_vehicle(0.252, 1e-3));
+    let cfg = Config::table_ii().with_mode(Mode::virtual_vehicle(TABLE_II_INERTIA, 1e-3));
     let mut ctl = CellController::new(cfg).unwrap();
-    let (j, r, e, h) = (0.252, 1.2, 500.0, 1e-5);
+    let (j, r, e, h) = (cfg.cell.inertia, table_ii_loss(), 500.0, 1e-5);
     let (mut omega, mut applied) = (0.0f64, 0.0);
     for _ in 0..1000 {
         let cmd = ctl.step(&Measurement {
@@ -224,6 +225,23 @@ fn the_c_example_matches_the_rust_loop() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let printed: f64 = stdout.split_whitespace().nth(1).unwrap().parse().unwrap();
     assert_eq!(printed.to_bits(), omega.to_bits(), "{stdout}");
-    // The car on the road after 1 s at 500 N·m: about 1.078 m/s.
-    assert!((0.32 * omega - 1.0782).abs() < 2e-3, "{stdout}");
+    // The emulated car is the road's: the car itself after 1 s at 500 N·m,
+    // by the same small steps, about 1.078 m/s.
+    let road = cfg.road;
+    let mut v_road = 0.0;
+    for _ in 0..100_000 {
+        v_road += h * (e / road.wheel_radius - road.force(v_road)) / road.mass;
+    }
+    assert!(
+        (road.wheel_radius * omega - v_road).abs() < 1e-3,
+        "{stdout}"
+    );
+}
+
+/// Table II's R1cell, as the controller's default configuration reads it.
+fn table_ii_loss() -> f64 {
+    match Config::table_ii().cell.loss {
+        Loss::Viscous(r) => r,
+        other => panic!("Table II's loss is viscous, not {other:?}"),
+    }
 }
