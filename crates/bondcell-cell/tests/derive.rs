@@ -3,11 +3,8 @@
 
 use bondcell_cell::{cell_for_law, derive_law, road_for_law};
 use bondcell_graph::{ElementKind as K, GraphBuilder, LawText as L, SignalText as S};
-use bondcell_spec::{paper_cell, paper_hev};
+use bondcell_spec::{paper_cell, paper_hev, CellLoss, VehicleSpec};
 use bondcell_vehicle::add_road;
-
-/// The road model's standstill speed (vehicles/paper_hev.toml).
-const STANDSTILL_SPEED: f64 = 0.05;
 
 fn cell() -> bondcell_graph::BondGraph {
     cell_for_law(&paper_cell(), paper_hev().body.wheel_radius).unwrap()
@@ -24,14 +21,35 @@ impl Lcg {
     }
 }
 
-/// eq. (5) with the road model's laws: F_road = A·tanh(v/v0) + C·v·|v|.
-fn eq5(e: f64, w: f64, j_veh: f64, grade_force: f64) -> f64 {
-    let (j, r, m, rw) = (0.252, 1.2, 1300.0, 0.32);
-    let _ = m;
+/// Table II's `(J_cell, R1cell)`, from cells/paper_cell.toml.
+fn table_ii() -> (f64, f64) {
+    let c = paper_cell();
+    match c.machine.loss {
+        CellLoss::Viscous(r) => (c.machine.inertia, r),
+        other => panic!("Table II's loss is viscous, not {other:?}"),
+    }
+}
+
+/// Table I's `M·r_w²`, the car's inertia at the wheel shaft.
+fn car_at_the_shaft() -> f64 {
+    let b = paper_hev().body;
+    b.test_mass * b.wheel_radius * b.wheel_radius
+}
+
+/// eq. (5) written out by hand with the road model's laws, F_road =
+/// A·tanh(v/v0) + C·v·|v| (the road of `car`).
+fn eq5_for(car: &VehicleSpec, e: f64, w: f64, j_veh: f64, grade_force: f64) -> f64 {
+    let (j, r) = table_ii();
+    let (a, _, c) = car.road_coefficients();
+    let rw = car.body.wheel_radius;
     let v = rw * w;
-    let f_road =
-        0.013 * 1300.0 * 9.8 * (v / STANDSTILL_SPEED).tanh() + 0.48 * v * v.abs() + grade_force;
+    let f_road = a * (v / car.standstill_speed).tanh() + c * v * v.abs() + grade_force;
     e * (1.0 - j / j_veh) - r * w + (j / j_veh) * rw * f_road
+}
+
+/// eq. (5) for the paper's car.
+fn eq5(e: f64, w: f64, j_veh: f64, grade_force: f64) -> f64 {
+    eq5_for(&paper_hev(), e, w, j_veh, grade_force)
 }
 
 #[test]
@@ -46,7 +64,7 @@ fn the_derived_law_is_eq_5() {
         "T_cell",
     )
     .unwrap();
-    let j_veh = 1300.0 * 0.32 * 0.32;
+    let j_veh = car_at_the_shaft();
     let mut rng = Lcg(7);
     for _ in 0..200 {
         let (w, e) = (rng.next(-150.0, 400.0), rng.next(-2000.0, 2000.0));
@@ -87,9 +105,9 @@ fn a_grade_enters_the_law() {
     )
     .unwrap();
     assert_eq!(law.other_inputs.len(), 1, "the road's grade input");
-    let j_veh = 1300.0 * 0.32 * 0.32;
+    let j_veh = car_at_the_shaft();
     for grade in [0.0, 0.05, -0.08] {
-        let force = 1300.0 * 9.8 * f64::atan(grade).sin();
+        let force = v.body.test_mass * v.body.gravity * f64::atan(grade).sin();
         let got = law.eval(50.0, 300.0, &[grade]);
         assert!(
             (got - eq5(300.0, 50.0, j_veh, force)).abs() < 1e-9,
@@ -114,7 +132,7 @@ fn a_second_inertia_on_the_road_changes_the_law() {
     add_road(&mut g, &v, "wheel");
     let road = g.build().unwrap();
     let law = derive_law(&road, "shaft", &cell(), "PWT", "T_pwt", "T_cell").unwrap();
-    let j_veh = 1300.0 * 0.32 * 0.32 + jw;
+    let j_veh = car_at_the_shaft() + jw;
     let mut rng = Lcg(9);
     for _ in 0..100 {
         let (w, e) = (rng.next(0.0, 300.0), rng.next(-1000.0, 1000.0));
@@ -141,11 +159,11 @@ fn a_cell_heavier_than_the_vehicle_still_has_a_law() {
         "T_cell",
     )
     .unwrap();
-    let j_veh = 0.32 * 0.32;
+    let rw = light.body.wheel_radius;
+    let j_veh = rw * rw;
+    assert!(table_ii().0 > j_veh, "the cell outweighs a 1 kg car");
     let got = law.eval(10.0, 100.0, &[0.0]);
-    let v = 3.2;
-    let f = 0.013 * 9.8 * (v / STANDSTILL_SPEED).tanh() + 0.48 * v * v;
-    let want = 100.0 * (1.0 - 0.252 / j_veh) - 12.0 + (0.252 / j_veh) * 0.32 * f;
+    let want = eq5_for(&light, 100.0, 10.0, j_veh, 0.0);
     assert!((got - want).abs() < 1e-9, "{got} vs {want}");
 }
 

@@ -59,9 +59,12 @@ fn sixteen_gusty_noisy_runs_give_the_road_load_within_one_percent_or_9_8_n() {
 
 #[test]
 fn the_paper_car_and_a_logged_headwind_are_recovered_too() {
-    // Table I: A = 0.013·1300·9.8, B = 0, C = ½·1.2·0.4·2; M_e = 1.03·1300.
-    let truth = RoadLoad::new(165.62, 0.0, 0.48);
-    let options = FitOptions::new(1300.0);
+    // Table I (vehicles/paper_hev.toml): A = 0.013·1300·9.8, B = 0,
+    // C = ½·1.2·0.4·2; M_e = 1.03·1300.
+    let car = bondcell_spec::paper_hev();
+    let (a, b, c) = car.road_coefficients();
+    let truth = RoadLoad::new(a, b, c);
+    let options = FitOptions::new(car.body.test_mass);
     let mut gen = SyntheticCoastdown::new(truth, options.effective_mass());
     gen.log_wind = true;
     gen.mean_wind_ms = 4.0;

@@ -48,17 +48,20 @@ fn check(truth: CellPlant) -> bondcell_dyno::Identification {
 
 #[test]
 fn the_paper_cell_is_identified_from_a_noisy_udds_log() {
-    // cells/paper_cell.toml (Table II): J = 0.252 kg·m², R1cell = 1.2 N·m·s/rad.
-    let truth = CellPlant::of_spec(&bondcell_spec::paper_cell(), 0.32);
-    assert_eq!((truth.inertia, truth.loss.viscous), (0.252, 1.2));
+    // cells/paper_cell.toml (Table II): J = 0.252 kg·m², R1cell = 1.2 N·m·s/rad,
+    // a viscous loss only.
+    let r_w = bondcell_spec::paper_hev().body.wheel_radius;
+    let truth = CellPlant::of_spec(&bondcell_spec::paper_cell(), r_w);
+    assert_eq!((truth.loss.constant, truth.loss.quadratic), (0.0, 0.0));
     let id = check(truth);
     assert!(id.constant.value.abs() < id.constant.half_width * 3.0);
 }
 
 #[test]
 fn a_cell_with_friction_and_windage_is_identified_term_by_term() {
+    // Table II's cell with a friction and a windage term added.
     let truth = CellPlant {
-        inertia: 0.252,
+        inertia: bondcell_spec::paper_cell().machine.inertia,
         loss: LossCurve {
             constant: 2.0,
             viscous: 1.2,

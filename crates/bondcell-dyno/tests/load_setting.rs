@@ -37,7 +37,8 @@ fn drag_force(v: f64, r: f64) -> f64 {
 fn the_paper_car_on_the_paper_cell_is_set_at_the_first_coastdown() {
     let cell = CellUnderTest::paper();
     let target = RoadLoad::of_target(&cell.controller.road);
-    let result = set_load(&cell, &LoadSetting::gtr15(target, 1300.0)).unwrap();
+    let mass = cell.controller.road.mass;
+    let result = set_load(&cell, &LoadSetting::gtr15(target, mass)).unwrap();
     assert!(result.converged);
     assert_eq!(result.iterations.len(), 1);
     let worst = result.iterations[0].worst_error(12);
@@ -179,12 +180,12 @@ fn settings_that_cannot_work_are_refused() {
     let target = RoadLoad::new(150.0, 0.0, 0.4);
     let mut s = LoadSetting::gtr15(target, -1.0);
     assert!(set_load(&cell, &s).is_err());
-    s.mass = 1300.0;
+    s.mass = cell.controller.road.mass;
     s.reference_kmh = vec![3.0, 20.0, 30.0];
     let e = set_load(&cell, &s).unwrap_err();
     assert!(e.to_string().contains("half-width"), "{e}");
     // A target that does not slow the car down.
-    let s = LoadSetting::gtr15(RoadLoad::new(-50.0, 0.0, 0.0), 1300.0);
+    let s = LoadSetting::gtr15(RoadLoad::new(-50.0, 0.0, 0.0), cell.controller.road.mass);
     let e = set_load(&cell, &s).unwrap_err();
     assert!(e.to_string().contains("does not slow"), "{e}");
 }

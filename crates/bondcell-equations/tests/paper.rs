@@ -48,7 +48,16 @@ fn fig3_road_gives_eqs_1_and_2() {
             .position(|&s| sys.pool().symbol_name(s) == name)
             .unwrap()
     };
-    let (m, rw, k, g, rho, cw, a, fd) = (1300.0, 0.32, 0.013, 9.8, 1.2, 0.4, 2.0, 3.89);
+    let t = models::table_i();
+    let (m, rw, k, g, rho, cw_a, fd) = (
+        t.mass,
+        t.wheel_radius,
+        t.rolling,
+        t.gravity,
+        t.air_density,
+        t.drag_area,
+        t.final_drive,
+    );
     let mut rng = Lcg(11);
     for _ in 0..50 {
         let v = rng.range(0.1, 40.0); // forward, where Table I's R1 is k·M·g
@@ -56,12 +65,12 @@ fn fig3_road_gives_eqs_1_and_2() {
         u[input("T_ice")] = rng.range(0.0, 120.0);
         u[input("T_em")] = rng.range(-110.0, 60.0);
         u[input("T_brake")] = rng.range(0.0, 4000.0);
-        u[input("gear_ratio")] = [3.25, 1.78, 1.25, 0.94, 0.70][(rng.next_f64() * 5.0) as usize];
+        u[input("gear_ratio")] = t.gear_ratios[(rng.next_f64() * 5.0) as usize];
         // e(PWT): the torque after the final drive, brakes included.
         let pwt = (u[input("T_ice")] + u[input("T_em")]) * u[input("gear_ratio")] * fd
             - u[input("T_brake")];
         // eq. (2) times M: ṗ1 = pwt/r_w − kMg − ½ρCwA·v² − Mg·sin α (α = 0)
-        let expect = pwt / rw - k * m * g - 0.5 * rho * cw * a * v * v;
+        let expect = pwt / rw - k * m * g - 0.5 * rho * cw_a * v * v;
         let r = rates(&sys, &[m * v], &u, 0.0)[0];
         assert!(close(r, expect), "{r} vs {expect}");
     }
@@ -71,6 +80,7 @@ fn fig3_road_gives_eqs_1_and_2() {
 fn fig5_cell_gives_eq_3() {
     let sys = derive(&models::fig5_cell()).unwrap();
     assert_eq!(sys.states.len(), 1);
+    let cell = models::table_ii();
     let mut rng = Lcg(12);
     for _ in 0..50 {
         let (w, tp, tc) = (
@@ -78,9 +88,9 @@ fn fig5_cell_gives_eq_3() {
             rng.range(-500.0, 500.0),
             rng.range(-500.0, 500.0),
         );
-        let r = rates(&sys, &[0.252 * w], &[tp, tc], 0.0)[0];
+        let r = rates(&sys, &[cell.inertia * w], &[tp, tc], 0.0)[0];
         // J_cell·ω̇ = e(PWT) − e(R1cell) − Se2cell
-        assert!(close(r, tp - 1.2 * w - tc));
+        assert!(close(r, tp - cell.loss * w - tc));
     }
 }
 
@@ -99,7 +109,9 @@ fn fig8b_merges_j1_into_the_cell_inertia() {
     // Table III: combined inertia 0.06 kg·m², resistive torque 1.6 N·m
     // at the rated 188.5 rad/s.
     let (j1, rm, ls) = (0.06, 1.6 / 188.5, 0.01);
-    assert!(close(sys.pool().eval(*eq, &v), 0.252 + j1));
+    let cell = models::table_ii();
+    let (jc, rc) = (cell.inertia, cell.loss);
+    assert!(close(sys.pool().eval(*eq, &v), jc + j1));
     // The power of Se1 goes through GY1 to the shaft (the paper's text):
     // shaft (J_cell + J1)·ω̇ = T_pwt + K_T·i − (R_cell + Rm)·ω, winding
     // Ls·di/dt = V − Rs·i − K_T·ω (the back-EMF opposes the supply).
@@ -110,9 +122,9 @@ fn fig8b_merges_j1_into_the_cell_inertia() {
             rng.range(-50.0, 50.0),
             rng.range(-200.0, 200.0),
         );
-        let r = rates(&sys, &[0.252 * w, ls * i], &[tp], 0.0);
-        let w_dot = (tp + 0.56 * i - (1.2 + rm) * w) / (0.252 + j1);
-        assert!(close(r[0], 0.252 * w_dot), "{} vs {}", r[0], 0.252 * w_dot);
+        let r = rates(&sys, &[jc * w, ls * i], &[tp], 0.0);
+        let w_dot = (tp + 0.56 * i - (rc + rm) * w) / (jc + j1);
+        assert!(close(r[0], jc * w_dot), "{} vs {}", r[0], jc * w_dot);
         assert!(close(r[1], 125.0 - 0.5 * i - 0.56 * w), "{}", r[1]);
     }
 }

@@ -6,6 +6,7 @@ mod common;
 
 use std::fmt::Write;
 
+use bondcell_cellctl::paper::{TABLE_II_INERTIA, TABLE_II_VISCOUS_LOSS};
 use bondcell_cellctl::{CellController, Config, Measurement, Mode};
 use bondcell_fmu::cell;
 use common::{scratch, take_log, Binary, ERROR, OK};
@@ -54,12 +55,18 @@ fn the_fmu_gives_the_rust_commands_bit_for_bit() {
         ("eq. 5", Config::table_ii(), 0),
         (
             "virtual vehicle",
-            Config::table_ii().with_mode(Mode::virtual_vehicle(0.252, 1e-3)),
+            Config::table_ii().with_mode(Mode::virtual_vehicle(TABLE_II_INERTIA, 1e-3)),
             1,
         ),
         (
             "two-mass",
-            Config::table_ii().with_mode(Mode::two_mass(0.252, 1e-3, 0.0, f64::INFINITY, 0.0)),
+            Config::table_ii().with_mode(Mode::two_mass(
+                TABLE_II_INERTIA,
+                1e-3,
+                0.0,
+                f64::INFINITY,
+                0.0,
+            )),
             2,
         ),
     ] {
@@ -110,7 +117,8 @@ fn the_fmu_gives_the_rust_commands_bit_for_bit() {
             assert_eq!(c.get(&[TORQUE]).unwrap()[0].to_bits(), cmd.torque.to_bits());
             assert_eq!(c.do_step((k as f64 + 0.5) * dt, 0.5 * dt), OK);
             for _ in 0..10 {
-                omega += dt / 10.0 * (e - 1.2 * omega - cmd.torque) / 0.252;
+                omega +=
+                    dt / 10.0 * (e - TABLE_II_VISCOUS_LOSS * omega - cmd.torque) / TABLE_II_INERTIA;
             }
             last = cmd.torque;
         }
@@ -196,7 +204,7 @@ fn fmpy_validates_and_runs_the_controller_fmu() {
         return;
     };
     let dir = scratch("cell-fmpy");
-    let cfg = Config::table_ii().with_mode(Mode::virtual_vehicle(0.252, 1e-3));
+    let cfg = Config::table_ii().with_mode(Mode::virtual_vehicle(TABLE_II_INERTIA, 1e-3));
     let fmu = build(&cfg);
     let file = dir.join("cell_controller.fmu");
     fmu.write(&file).unwrap();

@@ -12,7 +12,8 @@ mod reference;
 
 pub use generated::{chain, tree};
 pub use paper::{
-    fig1, fig3_road, fig5_cell, fig8b_dc_machine, fig9_extended_cell, fig9_fixed, PAPER,
+    fig1, fig3_road, fig5_cell, fig8b_dc_machine, fig9_extended_cell, fig9_fixed, table_i,
+    table_ii, TableI, TableII, PAPER,
 };
 pub use reference::{
     dc_motor, inertia_emulation_merged, inertia_emulation_physical, mass_spring_damper,

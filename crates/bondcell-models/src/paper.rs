@@ -7,9 +7,30 @@ use bondcell_spec::{paper_cell, paper_hev, CellLoss, RoadLoad};
 
 use crate::finish;
 
-/// Table I's road as the paper writes it, from `vehicles/paper_hev.toml`:
-/// `(M, r_w, k, g, ρ, Cw·A, final drive)`.
-fn table_i() -> (f64, f64, f64, f64, f64, f64, f64) {
+/// Table I's car as the paper's graphs use it, read from
+/// `vehicles/paper_hev.toml` (the one place it is written).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TableI {
+    /// Vehicle mass `M` (kg).
+    pub mass: f64,
+    /// Wheel radius `r_w` (m).
+    pub wheel_radius: f64,
+    /// Rolling resistance coefficient `k`.
+    pub rolling: f64,
+    /// Gravity `g` (m/s²).
+    pub gravity: f64,
+    /// Air density `ρ` (kg/m³).
+    pub air_density: f64,
+    /// Drag area `Cw·A` (m²).
+    pub drag_area: f64,
+    /// Final drive ratio.
+    pub final_drive: f64,
+    /// Gear ratios of MTF1, first gear first.
+    pub gear_ratios: [f64; 5],
+}
+
+/// Table I, from the embedded `vehicles/paper_hev.toml`.
+pub fn table_i() -> TableI {
     let v = paper_hev();
     let RoadLoad::Physical {
         rolling_coefficient,
@@ -19,25 +40,48 @@ fn table_i() -> (f64, f64, f64, f64, f64, f64, f64) {
     else {
         panic!("vehicles/paper_hev.toml gives Table I's road in its physical form");
     };
-    let b = &v.body;
-    (
-        b.test_mass,
-        b.wheel_radius,
-        rolling_coefficient,
-        b.gravity,
+    let gear_ratios = match v.transmission.gear_ratios[..] {
+        [a, b, c, d, e] => [a, b, c, d, e],
+        ref other => panic!("vehicles/paper_hev.toml has Table I's five gears, not {other:?}"),
+    };
+    TableI {
+        mass: v.body.test_mass,
+        wheel_radius: v.body.wheel_radius,
+        rolling: rolling_coefficient,
+        gravity: v.body.gravity,
         air_density,
         drag_area,
-        v.transmission.final_drive,
-    )
+        final_drive: v.transmission.final_drive,
+        gear_ratios,
+    }
 }
 
-/// Table II's cell, from `cells/paper_cell.toml`: `(J_cell, R1cell)`.
-fn table_ii() -> (f64, f64) {
+impl TableI {
+    /// The car's inertia at the wheel shaft, `M·r_w²` (kg·m²).
+    pub fn wheel_shaft_inertia(&self) -> f64 {
+        self.mass * self.wheel_radius * self.wheel_radius
+    }
+}
+
+/// Table II's cell, read from `cells/paper_cell.toml`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TableII {
+    /// Cell inertia `J_cell` (I1cell, kg·m²).
+    pub inertia: f64,
+    /// Cell loss `R1cell` (N·m·s/rad), the viscous reading of Table II.
+    pub loss: f64,
+}
+
+/// Table II, from the embedded `cells/paper_cell.toml`.
+pub fn table_ii() -> TableII {
     let c = paper_cell();
-    let CellLoss::Viscous(r) = c.machine.loss else {
+    let CellLoss::Viscous(loss) = c.machine.loss else {
         panic!("cells/paper_cell.toml reads Table II's R1cell as a viscous loss");
     };
-    (c.machine.inertia, r)
+    TableII {
+        inertia: c.machine.inertia,
+        loss,
+    }
 }
 
 /// A function that builds one of the models.
@@ -98,15 +142,15 @@ pub fn fig1() -> BondGraph {
 /// car moves forward, and a friction (never a push) when it does not.
 pub fn fig3_road() -> BondGraph {
     let mut b = GraphBuilder::new();
-    let (m, r_w, k, g, rho, cw_a, fd) = table_i();
-    b.parameter("M", m)
-        .parameter("r_w", r_w)
-        .parameter("k", k)
-        .parameter("g", g)
-        .parameter("rho", rho)
-        .parameter("CwA", cw_a)
+    let t = table_i();
+    b.parameter("M", t.mass)
+        .parameter("r_w", t.wheel_radius)
+        .parameter("k", t.rolling)
+        .parameter("g", t.gravity)
+        .parameter("rho", t.air_density)
+        .parameter("CwA", t.drag_area)
         .parameter("alpha", 0.0)
-        .parameter("fd", fd);
+        .parameter("fd", t.final_drive);
     b.signal("T_ice", SignalText::Input)
         .signal("T_em", SignalText::Input)
         .signal("T_brake", SignalText::Input)
@@ -143,8 +187,9 @@ pub fn fig3_road() -> BondGraph {
 /// `J_cell·ω̇ = e(PWT) − e(R1cell) − Se2cell`, eq. (3).
 pub fn fig5_cell() -> BondGraph {
     let mut b = GraphBuilder::new();
-    let (j_cell, r_cell) = table_ii();
-    b.parameter("J_cell", j_cell).parameter("R_cell", r_cell);
+    let cell = table_ii();
+    b.parameter("J_cell", cell.inertia)
+        .parameter("R_cell", cell.loss);
     b.signal("T_pwt", SignalText::Input)
         .signal("T_cell", SignalText::Input);
     b.element(K::MSe, "PWT", L::value("T_pwt"))
@@ -165,9 +210,9 @@ pub fn fig5_cell() -> BondGraph {
 /// I1cell. Rs and K_T from Table III; Ls, J1 and Rm are assumed values.
 pub fn fig8b_dc_machine() -> BondGraph {
     let mut b = GraphBuilder::new();
-    let (j_cell, r_cell) = table_ii();
-    b.parameter("J_cell", j_cell)
-        .parameter("R_cell", r_cell)
+    let cell = table_ii();
+    b.parameter("J_cell", cell.inertia)
+        .parameter("R_cell", cell.loss)
         .parameter("Rs_v", 0.5)
         .parameter("Ls_v", 0.01)
         .parameter("K_T", 0.56)
@@ -204,15 +249,13 @@ pub fn fig8b_dc_machine() -> BondGraph {
 
 fn fig9(with_powertrain_inertia: bool) -> BondGraph {
     let mut b = GraphBuilder::new();
-    let (m, r_w, ..) = table_i();
-    let (j_cell, _) = table_ii();
     // The car's inertia seen at the wheel shaft, M·r_w² (133 kg·m²).
-    b.parameter("J_pt", m * r_w * r_w)
+    b.parameter("J_pt", table_i().wheel_shaft_inertia())
         .parameter("C_shaft", 1.0 / 5000.0)
         .parameter("Rs_v", 0.5)
         .parameter("Ls_v", 0.01)
         .parameter("K_T", 0.56)
-        .parameter("J_cell", j_cell)
+        .parameter("J_cell", table_ii().inertia)
         .parameter("J1_v", 0.06)
         .parameter("Rm_v", 1.6 / 188.5)
         .parameter("V0", 125.0);

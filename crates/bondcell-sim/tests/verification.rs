@@ -283,7 +283,7 @@ fn compiled_tape_agrees_with_the_reference_evaluator() {
     let inputs = [80.0, -20.0, 30.0, 1.78];
     p.set_inputs(&inputs).unwrap();
     for v in [0.0, 3.0, 17.0, 33.0] {
-        let x = [1300.0 * v];
+        let x = [models::table_i().mass * v];
         let mut dx = [0.0];
         p.rates(0.0, &x, &mut dx).unwrap();
         let reference = sys.evaluate(&sys.point(&x, &inputs, 0.0)).unwrap().rates[0];

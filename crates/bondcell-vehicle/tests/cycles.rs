@@ -105,7 +105,7 @@ fn a_hill_by_distance_costs_m_g_h() {
     let s = &run.summary;
     // The climb: ∫ M·g·sin(atan(grade)) dx over the hill.
     let rise = 1000.0 * (0.05f64).atan().sin();
-    let expect = 1300.0 * 9.8 * rise;
+    let expect = v.body.test_mass * v.body.gravity * rise;
     assert!(
         (s.energies.grade - expect).abs() < 1e-3 * expect,
         "climb {} J, expected {expect} J",
@@ -125,7 +125,8 @@ fn a_constant_grade_is_felt_and_fed_forward() {
     v.grade = Grade::Constant(0.02);
     let run = run_cycle(&v, &StandardCycle::Eudc.load(), &RunOptions::default()).unwrap();
     let s = &run.summary;
-    let expect = 1300.0 * 9.8 * (0.02f64).atan().sin() * s.distance_km * 1000.0;
+    let expect =
+        v.body.test_mass * v.body.gravity * (0.02f64).atan().sin() * s.distance_km * 1000.0;
     assert!(
         (s.energies.grade - expect).abs() < 1e-6 * expect,
         "{} vs {expect}",

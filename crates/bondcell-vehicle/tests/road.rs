@@ -93,9 +93,10 @@ fn brakes_only_ever_dissipate() {
         );
         assert!(v[k] >= -1e-9, "the brakes drove the car backwards");
     }
-    // Above the brake's fade (wheel speed ≫ 2 rad/s): 3000 N·m at 0.32 m plus
-    // rolling resistance and drag take 1300 kg from 15 to 3 m/s in
-    // M·∫dv/F(v). Drag is small here; bound it between with and without.
+    // Above the brake's fade (wheel speed ≫ 2 rad/s): 3000 N·m at r_w plus
+    // rolling resistance and drag take M (Table I: 1300 kg at 0.32 m) from
+    // 15 to 3 m/s in M·∫dv/F(v). Drag is small here; bound it between with
+    // and without.
     let reached = trace
         .time
         .iter()
@@ -103,9 +104,11 @@ fn brakes_only_ever_dissipate() {
         .find(|(_, v)| **v < 3.0)
         .map(|(t, _)| *t)
         .unwrap();
-    let f_min = 3000.0 / 0.32 + 165.62 * (3.0f64 / 0.05).tanh();
-    let slowest = 1300.0 * 12.0 / f_min;
-    let fastest = 1300.0 * 12.0 / (f_min + 0.48 * 15.0 * 15.0);
+    let (a, _, c) = vehicle.road_coefficients();
+    let (m, rw) = (vehicle.body.test_mass, vehicle.body.wheel_radius);
+    let f_min = 3000.0 / rw + a * (3.0 / vehicle.standstill_speed).tanh();
+    let slowest = m * 12.0 / f_min;
+    let fastest = m * 12.0 / (f_min + c * 15.0 * 15.0);
     assert!(
         reached >= fastest - 0.05 && reached <= slowest + 0.05,
         "3 m/s at {reached} s, expected in [{fastest}, {slowest}]"
