@@ -48,9 +48,65 @@ pub enum CellError {
     /// The controller refused its configuration.
     #[error("the cell controller refused its configuration: {0}")]
     Controller(bondcell_cellctl::ConfigError),
-    /// Settings of the cell or of a test.
-    #[error("{0}")]
-    Settings(String),
+    /// The cell's plant lacks a variable this crate's own graph declares
+    /// (a defect here, not a user's mistake).
+    #[error("the cell plant has no {kind} `{name}`")]
+    MissingVariable {
+        /// Output, input or state.
+        kind: &'static str,
+        /// Its name in the graph.
+        name: &'static str,
+    },
+    /// Load setting: the mass to program is not a positive number of kg.
+    #[error("the mass to program must be a positive number of kg, not {0}")]
+    Mass(f64),
+    /// Load setting: fewer than three reference speeds.
+    #[error("load setting needs at least three reference speeds, not {0}")]
+    TooFewReferenceSpeeds(usize),
+    /// Load setting: a non-positive interval half-width or tolerance.
+    #[error(
+        "the interval half-width ({half_width_kmh} km/h) and the tolerance ({tolerance} N) must be positive"
+    )]
+    Interval {
+        /// Half-width (km/h).
+        half_width_kmh: f64,
+        /// Tolerance (N).
+        tolerance: f64,
+    },
+    /// Load setting: a reference speed within the half-width of standstill.
+    #[error("every reference speed must exceed the interval half-width of {0} km/h")]
+    ReferenceSpeedTooLow(f64),
+    /// The coastdown on the cell missed reference speeds, so no correction
+    /// can be fitted.
+    #[error("the coastdown on the cell missed reference speeds: no correction can be fitted")]
+    NoCorrection,
+    /// A target road load that does not slow the vehicle between the
+    /// speeds of a coastdown.
+    #[error(
+        "the target road load ({a:.1} N, {b:.3} N·s/m, {c:.4} N·s²/m²) does not slow the vehicle between {low_kmh:.1} and {high_kmh:.1} km/h"
+    )]
+    TargetDoesNotSlow {
+        /// A (N).
+        a: f64,
+        /// B (N·s/m).
+        b: f64,
+        /// C (N·s²/m²).
+        c: f64,
+        /// Lower speed (km/h).
+        low_kmh: f64,
+        /// Upper speed (km/h).
+        high_kmh: f64,
+    },
+    /// A drive log asked for at a non-positive rate or wheel radius.
+    #[error(
+        "the logging rate ({rate_hz} Hz) and the wheel radius ({wheel_radius} m) must be positive"
+    )]
+    LogSettings {
+        /// Logging rate (Hz).
+        rate_hz: f64,
+        /// Wheel radius (m).
+        wheel_radius: f64,
+    },
 }
 
 /// A loss torque `T_loss(ω) = c0·tanh(ω/ω0) + c1·ω + c2·ω·|ω|` (N·m):
@@ -262,17 +318,23 @@ pub(crate) fn compile(plant: &CellPlant) -> Result<CompiledCell, CellError> {
         .outputs(&["I1cell.f", "PWT.e"])
         .sampled_outputs(&["I1cell.f", "PWT.e"])
         .build()?;
-    let out = |n: &str| {
+    let out = |name: &'static str| {
         compiled
             .output_names()
             .iter()
-            .position(|o| o == n)
-            .ok_or_else(|| CellError::Settings(format!("the cell plant has no output {n}")))
+            .position(|o| o == name)
+            .ok_or(CellError::MissingVariable {
+                kind: "output",
+                name,
+            })
     };
-    let input = |n: &str| {
+    let input = |name: &'static str| {
         compiled
-            .input_index(n)
-            .ok_or_else(|| CellError::Settings(format!("the cell plant has no input {n}")))
+            .input_index(name)
+            .ok_or(CellError::MissingVariable {
+                kind: "input",
+                name,
+            })
     };
     Ok(CompiledCell {
         speed: out("I1cell.f")?,
@@ -526,7 +588,10 @@ impl CellUnderTest {
             .state_names()
             .iter()
             .position(|s| s == "I1cell.p")
-            .ok_or_else(|| CellError::Settings("the cell plant has no state I1cell.p".into()))?;
+            .ok_or(CellError::MissingVariable {
+                kind: "state",
+                name: "I1cell.p",
+            })?;
         x0[p] = self.plant.inertia * test.initial_speed;
         let method = Method::Rk4 {
             h: period / STEPS_PER_SAMPLE,

@@ -327,9 +327,10 @@ impl SyntheticDrive {
     /// Run the plant and log it.
     pub fn generate(&self) -> Result<DriveLog, CellError> {
         if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.wheel_radius > 0.0) {
-            return Err(CellError::Settings(
-                "the logging rate and the wheel radius must be positive".into(),
-            ));
+            return Err(CellError::LogSettings {
+                rate_hz: self.rate_hz,
+                wheel_radius: self.wheel_radius,
+            });
         }
         let compiled = compile(&self.plant)?;
         let period = 1.0 / self.rate_hz;

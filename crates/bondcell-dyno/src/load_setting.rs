@@ -138,12 +138,7 @@ pub fn set_load(
                 converged: true,
             });
         }
-        set = next.ok_or_else(|| {
-            CellError::Settings(
-                "the coastdown on the cell missed reference speeds: no correction can be fitted"
-                    .into(),
-            )
-        })?;
+        set = next.ok_or(CellError::NoCorrection)?;
     }
     Ok(LoadSettingResult {
         iterations,
@@ -152,15 +147,17 @@ pub fn set_load(
 }
 
 fn check(s: &LoadSetting) -> Result<(), CellError> {
-    let bad = |m: &str| Err(CellError::Settings(m.to_string()));
     if !(s.mass.is_finite() && s.mass > 0.0) {
-        return bad("the mass to program must be a positive number of kg");
+        return Err(CellError::Mass(s.mass));
     }
     if s.reference_kmh.len() < 3 {
-        return bad("load setting needs at least three reference speeds");
+        return Err(CellError::TooFewReferenceSpeeds(s.reference_kmh.len()));
     }
     if !(s.half_width_kmh > 0.0 && s.tolerance > 0.0) {
-        return bad("the interval half-width and the tolerance must be positive");
+        return Err(CellError::Interval {
+            half_width_kmh: s.half_width_kmh,
+            tolerance: s.tolerance,
+        });
     }
     let lowest = s
         .reference_kmh
@@ -169,7 +166,7 @@ fn check(s: &LoadSetting) -> Result<(), CellError> {
         .fold(f64::INFINITY, f64::min);
     let above = (lowest - s.half_width_kmh).partial_cmp(&0.0) == Some(std::cmp::Ordering::Greater);
     if !above || s.reference_kmh.iter().any(|v| !v.is_finite()) {
-        return bad("every reference speed must exceed the interval half-width");
+        return Err(CellError::ReferenceSpeedTooLow(s.half_width_kmh));
     }
     Ok(())
 }
@@ -207,9 +204,14 @@ fn coastdown(
         .fold(f64::INFINITY, f64::min)
         / 3.6
         - dv;
+    let t = &setting.target;
     let predicted =
-        coast_time(&setting.target, setting.mass, top + 1.0, bottom).ok_or_else(|| {
-            CellError::Settings("the target road load does not slow the vehicle down".into())
+        coast_time(t, setting.mass, top + 1.0, bottom).ok_or(CellError::TargetDoesNotSlow {
+            a: t.a,
+            b: t.b,
+            c: t.c,
+            low_kmh: bottom * 3.6,
+            high_kmh: (top + 1.0) * 3.6,
         })?;
     let r = bench.cell().wheel_radius();
     let record = bench.run(&TestRun {

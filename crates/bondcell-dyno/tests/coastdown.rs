@@ -208,5 +208,6 @@ fn too_few_runs_and_an_unpaired_run_are_refused() {
         &FitOptions::new(-5.0),
     )
     .unwrap_err();
+    assert!(matches!(e, FitError::TestMass(m) if m == -5.0), "{e}");
     assert!(e.to_string().contains("positive number of kg"), "{e}");
 }

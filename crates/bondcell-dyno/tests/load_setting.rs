@@ -4,7 +4,9 @@
 //! taken out of the set coefficients by amounts checked in closed form.
 
 use bondcell_cellctl::{Loss, Mode};
-use bondcell_dyno::{check_coastdown, set_load, CellUnderTest, LoadSetting, LossCurve, RoadLoad};
+use bondcell_dyno::{
+    check_coastdown, set_load, CellError, CellUnderTest, LoadSetting, LossCurve, RoadLoad,
+};
 use bondcell_spec::{load_cell, paper_hev, CellSpec, SetCoefficients};
 
 /// A shipped cell file.
@@ -179,13 +181,19 @@ fn settings_that_cannot_work_are_refused() {
     let cell = CellUnderTest::paper();
     let target = RoadLoad::new(150.0, 0.0, 0.4);
     let mut s = LoadSetting::gtr15(target, -1.0);
-    assert!(set_load(&cell, &s).is_err());
+    let e = set_load(&cell, &s).unwrap_err();
+    assert!(matches!(e, CellError::Mass(m) if m == -1.0), "{e}");
     s.mass = cell.controller.road.mass;
     s.reference_kmh = vec![3.0, 20.0, 30.0];
     let e = set_load(&cell, &s).unwrap_err();
+    assert!(matches!(e, CellError::ReferenceSpeedTooLow(_)), "{e}");
     assert!(e.to_string().contains("half-width"), "{e}");
     // A target that does not slow the car down.
     let s = LoadSetting::gtr15(RoadLoad::new(-50.0, 0.0, 0.0), cell.controller.road.mass);
     let e = set_load(&cell, &s).unwrap_err();
+    assert!(
+        matches!(e, CellError::TargetDoesNotSlow { a, .. } if a == -50.0),
+        "{e}"
+    );
     assert!(e.to_string().contains("does not slow"), "{e}");
 }

@@ -76,9 +76,22 @@ impl FitOptions {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum FitError {
-    /// Mass or speed range not physical.
-    #[error("{0}")]
-    Settings(String),
+    /// The test mass is not a positive number of kg.
+    #[error("the test mass must be a positive number of kg, not {0}")]
+    TestMass(f64),
+    /// The rotating mass is negative or not a number.
+    #[error("the rotating mass must be a number of kg ≥ 0, not {0}")]
+    RotatingMass(f64),
+    /// The fit's speed range is not a range of positive speeds.
+    #[error(
+        "the speed range {lower_kmh:.1}…{upper_kmh:.1} km/h is not a range of positive speeds"
+    )]
+    SpeedRange {
+        /// Lower speed (km/h).
+        lower_kmh: f64,
+        /// Upper speed (km/h).
+        upper_kmh: f64,
+    },
     /// Fewer runs than asked for.
     #[error("{found} runs, at least {needed} needed (half in each direction)")]
     TooFewRuns {
@@ -309,24 +322,18 @@ pub fn fit_coastdown(log: &CoastdownLog, options: &FitOptions) -> Result<Coastdo
 fn check_options(o: &FitOptions) -> Result<(), FitError> {
     let positive = |x: f64| x.is_finite() && x > 0.0;
     if !positive(o.test_mass) {
-        return Err(FitError::Settings(format!(
-            "the test mass must be a positive number of kg, not {}",
-            o.test_mass
-        )));
+        return Err(FitError::TestMass(o.test_mass));
     }
     if let Some(m) = o.rotating_mass {
         if !(m.is_finite() && m >= 0.0) {
-            return Err(FitError::Settings(format!(
-                "the rotating mass must be a number of kg ≥ 0, not {m}"
-            )));
+            return Err(FitError::RotatingMass(m));
         }
     }
     if !(positive(o.lower_speed) && o.upper_speed.is_finite() && o.upper_speed > o.lower_speed) {
-        return Err(FitError::Settings(format!(
-            "the speed range {:.1}…{:.1} km/h is not a range of positive speeds",
-            o.lower_speed * 3.6,
-            o.upper_speed * 3.6
-        )));
+        return Err(FitError::SpeedRange {
+            lower_kmh: o.lower_speed * 3.6,
+            upper_kmh: o.upper_speed * 3.6,
+        });
     }
     Ok(())
 }

@@ -123,11 +123,12 @@ pub(crate) fn coast(bench: &Bench, start_mph: f64, end_mph: f64) -> Result<CellR
         start_mph * MPS_PER_MPH,
         end_mph * MPS_PER_MPH,
     )
-    .ok_or_else(|| {
-        CellError::Settings(format!(
-            "the target road load ({:.1} N, {:.3} N·s/m, {:.4} N·s²/m²) does not slow the vehicle between {end_mph} and {start_mph} mph",
-            load.a, load.b, load.c
-        ))
+    .ok_or(CellError::TargetDoesNotSlow {
+        a: load.a,
+        b: load.b,
+        c: load.c,
+        low_kmh: end_mph * MPS_PER_MPH * 3.6,
+        high_kmh: start_mph * MPS_PER_MPH * 3.6,
     })?;
     bench.run(&TestRun {
         controller: Some(config),
