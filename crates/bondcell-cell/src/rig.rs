@@ -87,9 +87,51 @@ pub enum RigError {
     /// The simulation (or writing its CSV).
     #[error("the rig simulation failed: {0}")]
     Simulation(#[from] bondcell_sim::SimError),
-    /// Settings.
-    #[error("{0}")]
-    Settings(String),
+    /// A variable the rig's own graphs declare is missing from a plant or
+    /// trace (a defect here, not a user's mistake).
+    #[error("the {place} has no {kind} `{name}`")]
+    MissingVariable {
+        /// The rig plant, the rig trace, the road model...
+        place: &'static str,
+        /// Output, input, state or column.
+        kind: &'static str,
+        /// Its name.
+        name: String,
+    },
+    /// A setting that must be a positive number.
+    #[error("`{name}` must be a positive number, not {value}")]
+    NotPositive {
+        /// The setting's key.
+        name: &'static str,
+        /// What it was.
+        value: f64,
+    },
+    /// The loops' periods do not nest.
+    #[error("the speed and cell periods must be whole multiples of the current-loop period")]
+    PeriodsDoNotNest,
+    /// The output interval is not a whole number of the loops' periods.
+    #[error("the output interval must be a whole number of speed-loop and cell periods")]
+    OutputInterval,
+    /// The integration step is longer than the current loop's period.
+    #[error("the integration step must not exceed the current-loop period")]
+    StepTooLong,
+    /// A negative or non-finite V/Hz boost.
+    #[error("the V/Hz boost must be a non-negative voltage, not {0}")]
+    Boost(f64),
+    /// An encoder of zero counts.
+    #[error("an encoder needs at least one count per revolution")]
+    EncoderCounts,
+    /// A loop's PI refused its gains.
+    #[error("{part}: {source}")]
+    Loop {
+        /// The speed drive or the current loop.
+        part: &'static str,
+        /// Why.
+        source: bondcell_blocks::BlockError,
+    },
+    /// The rig's cell controller refused its configuration.
+    #[error("cell controller: {0}")]
+    Controller(bondcell_cellctl::ConfigError),
     /// A rig file names a vehicle that is not shipped.
     #[error("the rig emulates `{0}`, which is not a shipped vehicle")]
     UnknownVehicle(String),

@@ -440,3 +440,29 @@ fn the_rig_is_read_from_its_file() {
     let e = RigConfig::from_spec(&bad, udds).unwrap_err();
     assert!(e.to_string().contains("no_such_car"), "{e}");
 }
+
+#[test]
+fn settings_that_cannot_run_are_refused_with_the_reason() {
+    use bondcell_cell::{RigError, RigSensor};
+    let mut cfg = RigConfig::default();
+    cfg.step = 0.0;
+    let e = run_rig(&cfg).unwrap_err();
+    assert!(
+        matches!(e, RigError::NotPositive { name: "step", value } if value == 0.0),
+        "{e}"
+    );
+    let mut cfg = RigConfig::default();
+    cfg.step = 2.0 * cfg.current_period;
+    assert!(matches!(run_rig(&cfg).unwrap_err(), RigError::StepTooLong));
+    let mut cfg = RigConfig::default();
+    cfg.cell_period = 1.5 * cfg.current_period;
+    assert!(matches!(
+        run_rig(&cfg).unwrap_err(),
+        RigError::PeriodsDoNotNest
+    ));
+    let mut cfg = RigConfig::default();
+    cfg.sensor = RigSensor::Encoder { counts: 0 };
+    let e = run_rig(&cfg).unwrap_err();
+    assert!(matches!(e, RigError::EncoderCounts), "{e}");
+    assert!(e.to_string().contains("at least one count"), "{e}");
+}

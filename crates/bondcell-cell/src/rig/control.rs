@@ -34,14 +34,22 @@ pub(crate) fn output(plant: &Plant, name: &str) -> Result<usize, RigError> {
         .output_names()
         .iter()
         .position(|n| n == name)
-        .ok_or_else(|| RigError::Settings(format!("the rig plant has no output `{name}`")))
+        .ok_or_else(|| RigError::MissingVariable {
+            place: "rig plant",
+            kind: "output",
+            name: name.to_string(),
+        })
 }
 
 /// Index of a plant input by name.
 pub(crate) fn input(plant: &Plant, name: &str) -> Result<usize, RigError> {
     plant
         .input_index(name)
-        .ok_or_else(|| RigError::Settings(format!("the rig plant has no input `{name}`")))
+        .ok_or_else(|| RigError::MissingVariable {
+            place: "rig plant",
+            kind: "input",
+            name: name.to_string(),
+        })
 }
 
 /// A speed measurement as a controller takes it at its samples.
@@ -193,7 +201,10 @@ impl DriveLoop {
         let j = config.vehicle_inertia();
         let kp = j * config.speed_bandwidth;
         let ki = kp * config.speed_bandwidth / 4.0;
-        let block = |e: bondcell_blocks::BlockError| RigError::Settings(format!("drive: {e}"));
+        let block = |source| RigError::Loop {
+            part: "drive",
+            source,
+        };
         let pi = Pi::new(
             PiConfig::new(kp, ki)
                 .with_limits(-config.torque_limit, config.torque_limit)
@@ -443,7 +454,10 @@ impl CurrentLoop {
                 .with_anti_windup(AntiWindup::Clamp),
             config.current_period,
         )
-        .map_err(|e| RigError::Settings(format!("current loop: {e}")))?;
+        .map_err(|source| RigError::Loop {
+            part: "current loop",
+            source,
+        })?;
         Ok(CurrentLoop {
             period: config.current_period,
             pi,

@@ -239,7 +239,6 @@ fn friction_table(torque: f64, fade: f64) -> Loss {
 }
 
 fn check(config: &RigConfig) -> Result<(), RigError> {
-    let bad = |m: String| Err(RigError::Settings(m));
     for (name, v) in [
         ("speed_period", config.speed_period),
         ("cell_period", config.cell_period),
@@ -256,7 +255,7 @@ fn check(config: &RigConfig) -> Result<(), RigError> {
         ("scaling.force_factor", config.scaling.force_factor),
     ] {
         if !(v.is_finite() && v > 0.0) {
-            return bad(format!("`{name}` must be a positive number, not {v}"));
+            return Err(RigError::NotPositive { name, value: v });
         }
     }
     let multiple = |a: f64, b: f64| {
@@ -266,28 +265,22 @@ fn check(config: &RigConfig) -> Result<(), RigError> {
     if !multiple(config.cell_period, config.current_period)
         || !multiple(config.speed_period, config.current_period)
     {
-        return bad(
-            "the speed and cell periods must be whole multiples of the current-loop period".into(),
-        );
+        return Err(RigError::PeriodsDoNotNest);
     }
     if !multiple(config.dt_out, config.cell_period) || !multiple(config.dt_out, config.speed_period)
     {
-        return bad(
-            "the output interval must be a whole number of speed-loop and cell periods".into(),
-        );
+        return Err(RigError::OutputInterval);
     }
     if config.step > config.current_period * (1.0 + 1e-9) {
-        return bad("the integration step must not exceed the current-loop period".into());
+        return Err(RigError::StepTooLong);
     }
     if let VoltsPerHertz::Linear { boost } = config.volts_per_hertz {
         if !(boost.is_finite() && boost >= 0.0) {
-            return bad(format!(
-                "the V/Hz boost must be a non-negative voltage, not {boost}"
-            ));
+            return Err(RigError::Boost(boost));
         }
     }
     if let RigSensor::Encoder { counts: 0 } = config.sensor {
-        return bad("an encoder needs at least one count per revolution".into());
+        return Err(RigError::EncoderCounts);
     }
     Ok(())
 }
@@ -319,7 +312,7 @@ pub fn rig_controller(config: &RigConfig) -> Result<CellController, RigError> {
         RigSensor::Encoder { .. } => SpeedSignal::SampleMean,
     };
     Ok(CellController::new(cfg)
-        .map_err(|e| RigError::Settings(format!("cell controller: {e}")))?
+        .map_err(RigError::Controller)?
         .with_speed_signal(signal))
 }
 
@@ -359,7 +352,11 @@ pub fn initial_state(config: &RigConfig, plant: &Plant, speed: f64) -> Result<Ve
             .state_names()
             .iter()
             .position(|s| s == n)
-            .ok_or_else(|| RigError::Settings(format!("the rig plant has no state `{n}`")))
+            .ok_or_else(|| RigError::MissingVariable {
+                place: "rig plant",
+                kind: "state",
+                name: n.to_string(),
+            })
     };
     x[idx("Lsd.p")?] = c.leakage * s.i_s.0;
     x[idx("Lsq.p")?] = c.leakage * s.i_s.1;
@@ -464,9 +461,11 @@ fn assemble(
     road: &Trace,
 ) -> Result<RigRun, RigError> {
     let col = |name: &str| {
-        trace
-            .column(name)
-            .ok_or_else(|| RigError::Settings(format!("the rig trace lacks `{name}`")))
+        trace.column(name).ok_or_else(|| RigError::MissingVariable {
+            place: "rig trace",
+            kind: "column",
+            name: name.to_string(),
+        })
     };
     let t = trace.time.clone();
     let n = t.len();
@@ -492,8 +491,11 @@ fn assemble(
     let inverse = road_torque_along(config, &t, &w)?;
     // The simple model's run, at the same output times.
     let road_col = |name: &str| {
-        road.column(name)
-            .ok_or_else(|| RigError::Settings(format!("the road trace lacks `{name}`")))
+        road.column(name).ok_or_else(|| RigError::MissingVariable {
+            place: "road trace",
+            kind: "column",
+            name: name.to_string(),
+        })
     };
     let road_rows: Vec<Option<usize>> = {
         let mut j = 0;
@@ -669,7 +671,11 @@ pub fn road_torque_along(config: &RigConfig, t: &[f64], w: &[f64]) -> Result<Vec
         .state_names()
         .iter()
         .position(|s| s == "car.p")
-        .ok_or_else(|| RigError::Settings("the road model has no state `car.p`".into()))?;
+        .ok_or_else(|| RigError::MissingVariable {
+            place: "road model",
+            kind: "state",
+            name: "car.p".into(),
+        })?;
     let n = t.len().min(w.len());
     let rs = config.scaling.wheel_radius;
     let mut x = vec![0.0; plant.state_count()];
@@ -706,17 +712,23 @@ fn energy(config: &RigConfig, trace: &Trace) -> Result<RigEnergy, RigError> {
     let span = |name: &str| -> Result<f64, RigError> {
         let c = trace
             .column(name)
-            .ok_or_else(|| RigError::Settings(format!("the rig trace lacks `{name}`")))?;
+            .ok_or_else(|| RigError::MissingVariable {
+                place: "rig trace",
+                kind: "column",
+                name: name.to_string(),
+            })?;
         Ok(c.last().copied().unwrap_or(0.0) - c.first().copied().unwrap_or(0.0))
     };
     let c = config.induction.inverse_gamma();
     let stored = |row: usize| -> Result<(f64, f64), RigError> {
         let v = |name: &str| -> Result<f64, RigError> {
-            let i = trace
-                .names
-                .iter()
-                .position(|n| n == name)
-                .ok_or_else(|| RigError::Settings(format!("the rig trace lacks `{name}`")))?;
+            let i = trace.names.iter().position(|n| n == name).ok_or_else(|| {
+                RigError::MissingVariable {
+                    place: "rig trace",
+                    kind: "column",
+                    name: name.to_string(),
+                }
+            })?;
             Ok(trace.rows[row][i])
         };
         let magnetic = 0.5 * (v("Lsd.p")?.powi(2) + v("Lsq.p")?.powi(2)) / c.leakage
