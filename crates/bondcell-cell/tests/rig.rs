@@ -444,24 +444,33 @@ fn the_rig_is_read_from_its_file() {
 #[test]
 fn settings_that_cannot_run_are_refused_with_the_reason() {
     use bondcell_cell::{RigError, RigSensor};
-    let mut cfg = RigConfig::default();
-    cfg.step = 0.0;
+    let d = RigConfig::default();
+    let cfg = RigConfig {
+        step: 0.0,
+        ..d.clone()
+    };
     let e = run_rig(&cfg).unwrap_err();
     assert!(
         matches!(e, RigError::NotPositive { name: "step", value } if value == 0.0),
         "{e}"
     );
-    let mut cfg = RigConfig::default();
-    cfg.step = 2.0 * cfg.current_period;
+    let cfg = RigConfig {
+        step: 2.0 * d.current_period,
+        ..d.clone()
+    };
     assert!(matches!(run_rig(&cfg).unwrap_err(), RigError::StepTooLong));
-    let mut cfg = RigConfig::default();
-    cfg.cell_period = 1.5 * cfg.current_period;
+    let cfg = RigConfig {
+        cell_period: 1.5 * d.current_period,
+        ..d.clone()
+    };
     assert!(matches!(
         run_rig(&cfg).unwrap_err(),
         RigError::PeriodsDoNotNest
     ));
-    let mut cfg = RigConfig::default();
-    cfg.sensor = RigSensor::Encoder { counts: 0 };
+    let cfg = RigConfig {
+        sensor: RigSensor::Encoder { counts: 0 },
+        ..d
+    };
     let e = run_rig(&cfg).unwrap_err();
     assert!(matches!(e, RigError::EncoderCounts), "{e}");
     assert!(e.to_string().contains("at least one count"), "{e}");
