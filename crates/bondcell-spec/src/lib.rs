@@ -57,9 +57,10 @@ pub use rig::{
     RigSimulationSpec, RigSpec, RigSpeedSensor, ShaftSpec, VoltsPerHertzLaw,
 };
 pub use vehicle::{
-    interpolate, Architecture, Battery, Body, Brakes, Control, Driver, Engine, Fuel, FuelMap,
-    FuelModel, Grade, LaunchDevice, Motor, MotorEfficiency, RoadLoad, ShiftCurve, ShiftSchedule,
-    Shifting, Strategy, TorqueCurve, Transmission, VehicleSpec,
+    interpolate, Architecture, Battery, Body, Brakes, Control, Driver, EnergyManagement, Engine,
+    EngineOperation, Fuel, FuelMap, FuelModel, Grade, LaunchDevice, Motor, MotorEfficiency,
+    PlanetaryGear, RoadLoad, ShiftCurve, ShiftSchedule, Shifting, Strategy, TorqueCurve,
+    Transmission, VehicleSpec,
 };
 
 /// Standard gravity (m/s²), the default of `vehicle.gravity`.

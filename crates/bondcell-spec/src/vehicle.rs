@@ -13,6 +13,13 @@ pub enum Architecture {
     Conventional,
     /// Engine and motor on one shaft before the gearbox (Table I).
     Parallel,
+    /// Engine on the carrier of a planetary gear set, a generator (MG1) on
+    /// its sun, the ring to the final drive with the traction motor (MG2):
+    /// the Toyota hybrid transaxle.
+    PowerSplit,
+    /// Engine and generator on one shaft, charging the battery; a traction
+    /// motor alone drives the wheels.
+    Series,
 }
 
 impl Architecture {
@@ -21,7 +28,21 @@ impl Architecture {
         match self {
             Architecture::Conventional => "conventional",
             Architecture::Parallel => "parallel",
+            Architecture::PowerSplit => "power_split",
+            Architecture::Series => "series",
         }
+    }
+
+    /// Whether the car has a traction battery and motor.
+    pub fn is_hybrid(self) -> bool {
+        self != Architecture::Conventional
+    }
+
+    /// Whether the engine's speed is a state of its own (behind a launch
+    /// device, on a planetary carrier, on a generator), so that it needs an
+    /// inertia.
+    pub fn engine_turns_freely(self) -> bool {
+        self != Architecture::Parallel
     }
 }
 
@@ -287,6 +308,43 @@ pub struct Motor {
     pub max_power: f64,
     /// Efficiency.
     pub efficiency: MotorEfficiency,
+    /// Highest speed (rad/s); infinite when not limited.
+    pub max_speed: f64,
+    /// Rotor inertia (kg·m²; 0: lumped elsewhere).
+    pub inertia: f64,
+    /// Reduction between the machine and the shaft it drives (machine
+    /// speed over shaft speed; 1: direct).
+    pub reduction: f64,
+}
+
+/// A simple planetary gear set (sun, planets on a carrier, ring), by its
+/// tooth numbers: Willis' relation `(1+ρ)·ω_carrier = ω_sun + ρ·ω_ring`
+/// with `ρ = Z_ring/Z_sun`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanetaryGear {
+    /// Teeth of the sun gear.
+    pub sun_teeth: f64,
+    /// Teeth of the ring gear.
+    pub ring_teeth: f64,
+}
+
+impl PlanetaryGear {
+    /// `ρ = Z_ring/Z_sun`.
+    pub fn ratio(&self) -> f64 {
+        self.ring_teeth / self.sun_teeth
+    }
+
+    /// The carrier's speed for the sun's and the ring's (Willis).
+    pub fn carrier_speed(&self, sun: f64, ring: f64) -> f64 {
+        let rho = self.ratio();
+        (sun + rho * ring) / (1.0 + rho)
+    }
+
+    /// The sun's speed for the carrier's and the ring's (Willis).
+    pub fn sun_speed(&self, carrier: f64, ring: f64) -> f64 {
+        let rho = self.ratio();
+        (1.0 + rho) * carrier - rho * ring
+    }
 }
 
 /// Gearbox and final drive.
@@ -408,6 +466,51 @@ pub struct Strategy {
     pub soc_gain: f64,
 }
 
+/// How a power-split or series hybrid runs its engine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EngineOperation {
+    /// Power split: the engine gives the wheels' power plus a charging
+    /// power, on its best-efficiency line; on and off by demand and charge.
+    Blended,
+    /// Series: the engine runs at one best-efficiency point while the
+    /// charge is low, off once it is high again.
+    Thermostat,
+    /// Series: the engine follows the traction power plus a charging power,
+    /// on its best-efficiency line; on and off by demand and charge.
+    LoadFollowing,
+}
+
+/// The energy management of a power-split or series hybrid: the rules
+/// that start and stop the engine and set its power.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnergyManagement {
+    /// How the engine is run.
+    pub operation: EngineOperation,
+    /// The engine starts when the power asked for rises above this (W)…
+    pub engine_on_power: f64,
+    /// …and stops when it falls below this (W; hysteresis).
+    pub engine_off_power: f64,
+    /// Below this state of charge the engine runs whatever the demand.
+    pub soc_low: f64,
+    /// Above this state of charge the engine may stop (the thermostat
+    /// stops it).
+    pub soc_high: f64,
+    /// The state of charge the charging power steers to.
+    pub soc_target: f64,
+    /// Charging power per unit of state-of-charge deficit (W).
+    pub charge_gain: f64,
+    /// Above this vehicle speed the engine runs (m/s): a power split's
+    /// generator would otherwise overspeed with the engine at rest.
+    pub max_electric_speed: f64,
+    /// The generator's speed governor: torque per unit of engine-speed
+    /// error (N·m per rad/s).
+    pub speed_gain: f64,
+    /// The thermostat's engine power (W).
+    pub thermostat_power: f64,
+    /// Least engine power while it runs (W).
+    pub min_engine_power: f64,
+}
+
 /// The vehicle's controllers.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Control {
@@ -419,6 +522,8 @@ pub struct Control {
     pub shifting: Shifting,
     /// Energy management (hybrids).
     pub strategy: Strategy,
+    /// Energy management of a power-split or series hybrid.
+    pub energy: Option<EnergyManagement>,
 }
 
 /// A whole vehicle.
@@ -439,8 +544,12 @@ pub struct VehicleSpec {
     pub grade: Grade,
     /// Engine.
     pub engine: Engine,
-    /// Motor (hybrids).
+    /// Motor (hybrids): the traction motor (MG2 of a power split).
     pub motor: Option<Motor>,
+    /// Generator (MG1 of a power split; the series car's generator).
+    pub generator: Option<Motor>,
+    /// Planetary gear set (power split).
+    pub planetary: Option<PlanetaryGear>,
     /// Battery (hybrids).
     pub battery: Option<Battery>,
     /// Gearbox and final drive.
@@ -476,6 +585,8 @@ pub(crate) fn read(root: &Table<'_>) -> VehicleSpec {
         &[
             ("conventional", Architecture::Conventional),
             ("parallel", Architecture::Parallel),
+            ("power_split", Architecture::PowerSplit),
+            ("series", Architecture::Series),
         ],
         Architecture::Parallel,
     );
@@ -483,12 +594,13 @@ pub(crate) fn read(root: &Table<'_>) -> VehicleSpec {
     let (road_load, standstill_speed, grade) = with_table(root, "road_load", read_road_load);
     let engine = with_table(root, "engine", |t| {
         let e = read_engine(t);
-        if architecture == Architecture::Conventional && e.inertia <= 0.0 {
-            // Behind a launch clutch the engine's speed is its own state:
-            // it needs an inertia to have one.
-            let problem = Problem::Impossible(
-                "a conventional car's engine idles behind its launch device, so its speed is a state: give it an inertia above 0 (crank, flywheel, converter; about 0.1–0.3 kg m^2 for a car)".into(),
-            );
+        if architecture.engine_turns_freely() && e.inertia <= 0.0 {
+            // Behind a launch clutch, on a carrier or on a generator the
+            // engine's speed is its own state: it needs an inertia to have one.
+            let problem = Problem::Impossible(format!(
+                "a {} car's engine turns at a speed of its own, so its speed is a state: give it an inertia above 0 (crank, flywheel, converter; about 0.1–0.3 kg m^2 for a car)",
+                architecture.name()
+            ));
             match t.node_peek("inertia") {
                 Some(n) => t.problem(n, "inertia", problem),
                 None => t.problem_here(problem),
@@ -496,8 +608,23 @@ pub(crate) fn read(root: &Table<'_>) -> VehicleSpec {
         }
         e
     });
-    let hybrid = architecture == Architecture::Parallel;
+    let hybrid = architecture.is_hybrid();
     let motor = optional_part(root, "motor", hybrid, read_motor);
+    let generator = optional_part(
+        root,
+        "generator",
+        matches!(
+            architecture,
+            Architecture::PowerSplit | Architecture::Series
+        ),
+        read_motor,
+    );
+    let planetary = optional_part(
+        root,
+        "planetary",
+        architecture == Architecture::PowerSplit,
+        read_planetary,
+    );
     let battery = optional_part(root, "battery", hybrid, read_battery);
     let transmission = with_table(root, "transmission", read_transmission);
     let launch = read_launch_device(root, architecture);
@@ -510,7 +637,9 @@ pub(crate) fn read(root: &Table<'_>) -> VehicleSpec {
             p
         })
         .unwrap_or(0.0);
-    let control = with_table(root, "controller", |t| read_control(t, &transmission));
+    let control = with_table(root, "controller", |t| {
+        read_control(t, &transmission, architecture)
+    });
     VehicleSpec {
         name,
         architecture,
@@ -520,6 +649,8 @@ pub(crate) fn read(root: &Table<'_>) -> VehicleSpec {
         grade,
         engine,
         motor,
+        generator,
+        planetary,
         battery,
         transmission,
         launch,
@@ -557,13 +688,14 @@ fn read_launch_device(root: &Table<'_>, architecture: Architecture) -> LaunchDev
     let Some(t) = root.table("launch_device") else {
         return match architecture {
             Architecture::Conventional => LaunchDevice::Clutch,
-            Architecture::Parallel => LaunchDevice::Rigid,
+            _ => LaunchDevice::Rigid,
         };
     };
-    if architecture == Architecture::Parallel {
-        t.problem_here(Problem::Conflict(
-            "the parallel hybrid launches on its motor with its engine tied to the gearbox; `[launch_device]` is for a conventional car".into(),
-        ));
+    if architecture.is_hybrid() {
+        t.problem_here(Problem::Conflict(format!(
+            "a {} hybrid launches on its motor; `[launch_device]` is for a conventional car",
+            architecture.name()
+        )));
     }
     let kind = t.choice("kind", &[("clutch", 0u8), ("torque_converter", 1u8)], 0);
     let device = if kind == 0 {
@@ -643,8 +775,13 @@ fn optional_part<T>(
         (true, true) | (false, true) => Some(with_table(root, key, read)),
         (true, false) => {
             if let Some(t) = root.table(key) {
+                let hint = match key {
+                    "planetary" => "only a power split (architecture = \"power_split\") has one",
+                    "generator" => "only a power split or a series car has one",
+                    _ => "use architecture = \"parallel\" (or power_split, series) for a hybrid",
+                };
                 t.problem_here(Problem::Conflict(format!(
-                    "a conventional car has no `[{key}]`; use architecture = \"parallel\" for a hybrid"
+                    "this car's architecture has no `[{key}]`: {hint}"
                 )));
             }
             None
@@ -971,7 +1108,96 @@ fn read_motor(t: &Table<'_>) -> Motor {
         max_generating: t.quantity("max_generating_torque", Kind::Torque, Bound::Positive),
         max_power: t.quantity_or("max_power", Kind::Power, Bound::Positive, f64::INFINITY),
         efficiency,
+        max_speed: t.quantity_or(
+            "max_speed",
+            Kind::AngularSpeed,
+            Bound::Positive,
+            f64::INFINITY,
+        ),
+        inertia: t.quantity_or("inertia", Kind::Inertia, Bound::NonNegative, 0.0),
+        reduction: t.quantity_or("reduction", Kind::Ratio, Bound::Positive, 1.0),
     }
+}
+
+fn read_planetary(t: &Table<'_>) -> PlanetaryGear {
+    let sun_teeth = t.quantity("sun_teeth", Kind::Ratio, Bound::Positive);
+    let ring_teeth = t.quantity("ring_teeth", Kind::Ratio, Bound::Positive);
+    if ring_teeth <= sun_teeth {
+        // The planets sit between sun and ring: Z_ring = Z_sun + 2·Z_planet.
+        t.problem_here(Problem::Impossible(
+            "`planetary.ring_teeth` must be above `planetary.sun_teeth` (the planets sit between them)".into(),
+        ));
+    }
+    PlanetaryGear {
+        sun_teeth,
+        ring_teeth,
+    }
+}
+
+fn read_energy_management(t: &Table<'_>, architecture: Architecture) -> EnergyManagement {
+    let default = match architecture {
+        Architecture::Series => EngineOperation::LoadFollowing,
+        _ => EngineOperation::Blended,
+    };
+    let operation = t.choice(
+        "engine_operation",
+        &[
+            ("blended", EngineOperation::Blended),
+            ("thermostat", EngineOperation::Thermostat),
+            ("load_following", EngineOperation::LoadFollowing),
+        ],
+        default,
+    );
+    let series_only = operation != EngineOperation::Blended;
+    if series_only != (architecture == Architecture::Series) {
+        t.problem_here(Problem::Conflict(format!(
+            "`engine_operation` \"{}\" is for {} car",
+            match operation {
+                EngineOperation::Blended => "blended",
+                EngineOperation::Thermostat => "thermostat",
+                EngineOperation::LoadFollowing => "load_following",
+            },
+            if series_only {
+                "a series"
+            } else {
+                "a power-split"
+            }
+        )));
+    }
+    let e = EnergyManagement {
+        operation,
+        engine_on_power: t.quantity("engine_on_power", Kind::Power, Bound::NonNegative),
+        engine_off_power: t.quantity("engine_off_power", Kind::Power, Bound::NonNegative),
+        soc_low: t.quantity("soc_low", Kind::Ratio, Bound::Fraction),
+        soc_high: t.quantity("soc_high", Kind::Ratio, Bound::Fraction),
+        soc_target: t.quantity("soc_target", Kind::Ratio, Bound::Fraction),
+        charge_gain: t.quantity("charge_gain", Kind::Power, Bound::NonNegative),
+        max_electric_speed: t.quantity_or(
+            "max_electric_speed",
+            Kind::Speed,
+            Bound::Positive,
+            f64::INFINITY,
+        ),
+        speed_gain: t.quantity("speed_gain", Kind::TorquePerAngularSpeed, Bound::Positive),
+        thermostat_power: t.quantity_or("thermostat_power", Kind::Power, Bound::Positive, 0.0),
+        min_engine_power: t.quantity_or("min_engine_power", Kind::Power, Bound::NonNegative, 0.0),
+    };
+    if e.engine_off_power > e.engine_on_power {
+        t.problem_here(Problem::Impossible(
+            "`engine_off_power` must not be above `engine_on_power` (the hysteresis)".into(),
+        ));
+    }
+    if !(e.soc_low < e.soc_target && e.soc_target < e.soc_high) {
+        t.problem_here(Problem::Impossible(
+            "the states of charge must order soc_low < soc_target < soc_high".into(),
+        ));
+    }
+    if operation == EngineOperation::Thermostat && e.thermostat_power <= 0.0 {
+        t.problem_here(Problem::Missing(
+            "`thermostat_power` (the thermostat's engine power)".into(),
+        ));
+    }
+    e
 }
 
 fn read_battery(t: &Table<'_>) -> Battery {
@@ -1067,14 +1293,57 @@ fn read_brakes(t: &Table<'_>) -> Brakes {
     }
 }
 
-fn read_control(t: &Table<'_>, transmission: &Transmission) -> Control {
+fn read_control(t: &Table<'_>, transmission: &Transmission, architecture: Architecture) -> Control {
     let period = t.quantity_or("period", Kind::Time, Bound::Positive, 0.1);
     let driver = with_table(t, "driver", |d| Driver {
         tau: d.quantity("time_constant", Kind::Time, Bound::Positive),
         integral_time: d.quantity("integral_time", Kind::Time, Bound::Positive),
         hold_at_stop: d.opt_bool("hold_at_stop").unwrap_or(false),
     });
-    let shifting = with_table(t, "shift", |s| read_shifting(s, transmission));
+    // One ratio (a power split's or a series car's reduction): nothing to
+    // shift, and no schedule needed.
+    let shifting = if transmission.gears() == 1 && !t.has("shift") {
+        let never = ShiftCurve {
+            throttle: vec![0.0],
+            speed: vec![f64::INFINITY],
+        };
+        Shifting {
+            schedule: ShiftSchedule {
+                upshift: never.clone(),
+                downshift: ShiftCurve {
+                    speed: vec![0.0],
+                    ..never
+                },
+            },
+            dwell: 1.0,
+        }
+    } else {
+        with_table(t, "shift", |s| read_shifting(s, transmission))
+    };
+    let needs_energy = matches!(
+        architecture,
+        Architecture::PowerSplit | Architecture::Series
+    );
+    let energy = match (t.table("energy_management"), needs_energy) {
+        (Some(e), true) => {
+            let v = read_energy_management(&e, architecture);
+            e.finish();
+            Some(v)
+        }
+        (Some(e), false) => {
+            e.problem_here(Problem::Conflict(
+                "`[controller.energy_management]` is for a power-split or series hybrid".into(),
+            ));
+            None
+        }
+        (None, true) => {
+            t.problem_here(Problem::Missing(
+                "the table `[controller.energy_management]`".into(),
+            ));
+            None
+        }
+        (None, false) => None,
+    };
     let strategy = match t.table("strategy") {
         Some(s) => {
             let v = Strategy {
@@ -1094,6 +1363,7 @@ fn read_control(t: &Table<'_>, transmission: &Transmission) -> Control {
         driver,
         shifting,
         strategy,
+        energy,
     }
 }
 

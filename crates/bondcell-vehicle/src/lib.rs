@@ -21,6 +21,7 @@ mod energy;
 mod error;
 mod fuel;
 mod graph;
+mod planetary;
 mod road;
 mod run;
 mod shift;
@@ -36,6 +37,7 @@ pub use graph::{
     add_powertrain, add_road, add_rotating_inertias, has_launch_device, powertrain,
     CLUTCH_SLIP_SPEED, IDLE_GOVERNOR_GAIN,
 };
+pub use planetary::{add_planetary, CARRIER_TF, MESH, RING_TF, SUN_TF};
 pub use road::road_force;
 pub use run::{initial_state, logged, run_cycle, RunOptions, Summary, VehicleModel, VehicleRun};
 pub use shift::GearSelector;

@@ -40,7 +40,11 @@ pub fn split(v: &VehicleSpec, wheel_torque: f64, w_e: f64, gear: usize, soc: f64
     let eta = v.transmission.efficiency[gear.clamp(1, v.transmission.gears()) - 1];
     match v.architecture {
         Architecture::Parallel => parallel(v, wheel_torque, w_e, ratio, eta, soc),
-        Architecture::Conventional => conventional(v, wheel_torque, w_e, ratio, eta),
+        // A power split and a series car set their machines by their own
+        // energy management (`crate::manage`), not by a split at one shaft.
+        Architecture::Conventional | Architecture::PowerSplit | Architecture::Series => {
+            conventional(v, wheel_torque, w_e, ratio, eta)
+        }
     }
 }
 
