@@ -98,6 +98,11 @@ pub const SHIPPED_VEHICLES: &[Shipped] = &[
         path: "vehicles/ford_fusion_2012.toml",
         text: include_str!("../../../vehicles/ford_fusion_2012.toml"),
     },
+    Shipped {
+        name: "prius_2004",
+        path: "vehicles/prius_2004.toml",
+        text: include_str!("../../../vehicles/prius_2004.toml"),
+    },
 ];
 
 /// Every cell file in `cells/`.

@@ -15,9 +15,10 @@
 use bondcell_blocks::{AntiWindup, Pi, PiConfig};
 use bondcell_cycles::{CycleCursor, DriveCycle};
 use bondcell_sim::{Controller, Plant};
-use bondcell_spec::{Grade, VehicleSpec};
+use bondcell_spec::{Architecture, Grade, VehicleSpec};
 
 use crate::error::VehicleError;
+use crate::manage::EnergyManager;
 use crate::shift::GearSelector;
 use crate::split::{split, Split};
 
@@ -31,9 +32,12 @@ struct Wiring {
     t_ice: usize,
     t_em: Option<usize>,
     t_brake: usize,
-    gear_ratio: usize,
+    gear_ratio: Option<usize>,
     gear_efficiency: Option<usize>,
     grade: Option<usize>,
+    engine_on: Option<usize>,
+    w_engine_target: Option<usize>,
+    t_ring: Option<usize>,
 }
 
 impl Wiring {
@@ -49,9 +53,12 @@ impl Wiring {
             t_ice: need(plant.input_index("T_ice_cmd"), "T_ice_cmd")?,
             t_em: plant.input_index("T_em_cmd"),
             t_brake: need(plant.input_index("T_brake_cmd"), "T_brake_cmd")?,
-            gear_ratio: need(plant.input_index("gear_ratio"), "gear_ratio")?,
+            gear_ratio: plant.input_index("gear_ratio"),
             gear_efficiency: plant.input_index("gear_efficiency"),
             grade: plant.input_index("grade"),
+            engine_on: plant.input_index("engine_on"),
+            w_engine_target: plant.input_index("w_engine_target"),
+            t_ring: plant.input_index("T_ring_cmd"),
         })
     }
 }
@@ -105,6 +112,8 @@ pub struct PowertrainController {
     /// left: the next sample starts its search there.
     cursors: [CycleCursor; 3],
     throttle: f64,
+    /// A power split's or series car's energy management.
+    manager: Option<EnergyManager>,
     log: Vec<Decision>,
 }
 
@@ -122,9 +131,7 @@ impl PowertrainController {
         let d = &vehicle.control.driver;
         let kp = inertial_mass / d.tau;
         let ki = kp / d.integral_time;
-        let peak = vehicle.engine.full_load.peak()
-            + vehicle.motor.as_ref().map_or(0.0, |m| m.max_motoring);
-        let f_max = peak * vehicle.overall_ratio(1) / vehicle.body.wheel_radius;
+        let f_max = max_wheel_torque(vehicle) / vehicle.body.wheel_radius;
         let f_min = -vehicle.brakes.max_torque / vehicle.body.wheel_radius;
         let cfg = PiConfig::new(kp, ki)
             .with_limits(f_min, f_max)
@@ -133,6 +140,16 @@ impl PowertrainController {
             what: "driver",
             why: e.to_string(),
         })?;
+        let manager = EnergyManager::of(vehicle);
+        if manager.is_none()
+            && vehicle.architecture.engine_turns_freely()
+            && vehicle.architecture.is_hybrid()
+        {
+            return Err(VehicleError::Tuning {
+                what: "energy management",
+                why: "a power-split or series car needs `[controller.energy_management]`".into(),
+            });
+        }
         let gears = GearSelector::new(
             &vehicle.control.shifting,
             vehicle.transmission.gears(),
@@ -155,6 +172,7 @@ impl PowertrainController {
             reads,
             cursors: [CycleCursor::default(); 3],
             throttle: 0.0,
+            manager,
             log: Vec::with_capacity(capacity),
         })
     }
@@ -172,7 +190,9 @@ impl PowertrainController {
     /// The commands before the first sample: first gear, nothing applied.
     pub fn initial_inputs(&self, u: &mut [f64]) {
         let w = self.wiring;
-        u[w.gear_ratio] = self.vehicle.transmission.gear_ratios[0];
+        if let Some(i) = w.gear_ratio {
+            u[i] = self.vehicle.transmission.gear_ratios[0];
+        }
         if let Some(i) = w.gear_efficiency {
             u[i] = self.vehicle.transmission.efficiency[0];
         }
@@ -227,6 +247,11 @@ impl Controller for PowertrainController {
         } else {
             self.driver.step_ff(target - speed, ff)
         };
+        if self.manager.is_some() {
+            let wheel_torque = force * v.body.wheel_radius;
+            self.update_managed(t, target, speed, wheel_torque, soc, grade, u);
+            return;
+        }
         let previous = self.gears.gear();
         let gear = self.gears.step(w_e, self.throttle);
         let ratio = v.overall_ratio(gear);
@@ -241,7 +266,9 @@ impl Controller for PowertrainController {
             u[i] = s.t_em;
         }
         u[w.t_brake] = s.t_brake;
-        u[w.gear_ratio] = v.transmission.gear_ratios[gear - 1];
+        if let Some(i) = w.gear_ratio {
+            u[i] = v.transmission.gear_ratios[gear - 1];
+        }
         if let Some(i) = w.gear_efficiency {
             u[i] = v.transmission.efficiency[gear - 1];
         }
@@ -259,5 +286,82 @@ impl Controller for PowertrainController {
             t_em: s.t_em,
             t_brake: s.t_brake,
         });
+    }
+}
+
+/// The largest torque the powertrain gives at the wheels (N·m): engine and
+/// motor through first gear; on a power split MG2 and the engine's share
+/// through the ring (`ρ/(1+ρ)` of its torque); on a series car the motor.
+fn max_wheel_torque(v: &VehicleSpec) -> f64 {
+    let motor = v
+        .motor
+        .as_ref()
+        .map_or(0.0, |m| m.max_motoring * m.reduction);
+    let engine = v.engine.full_load.peak();
+    let ratio = v.overall_ratio(1);
+    match (v.architecture, &v.planetary) {
+        (Architecture::PowerSplit, Some(set)) => {
+            (motor + engine * set.ratio() / (1.0 + set.ratio())) * ratio
+        }
+        (Architecture::Series, _) => motor * ratio,
+        _ => (engine + v.motor.as_ref().map_or(0.0, |m| m.max_motoring)) * ratio,
+    }
+}
+
+impl PowertrainController {
+    /// A power split's or series car's sample: the energy manager sets
+    /// the engine, the generator's speed target, the drive and the brakes.
+    #[allow(clippy::too_many_arguments)]
+    fn update_managed(
+        &mut self,
+        t: f64,
+        target: f64,
+        speed: f64,
+        wheel_torque: f64,
+        soc: f64,
+        grade: f64,
+        u: &mut [f64],
+    ) {
+        let Some(manager) = self.manager.as_mut() else {
+            return;
+        };
+        let v = &self.vehicle;
+        let w = self.wiring;
+        let c = manager.step(v, wheel_torque, speed, soc);
+        u[w.t_ice] = c.t_ice;
+        if let Some(i) = w.engine_on {
+            u[i] = if c.engine_on { 1.0 } else { 0.0 };
+        }
+        if let Some(i) = w.w_engine_target {
+            u[i] = c.w_engine_target;
+        }
+        if let Some(i) = w.t_ring.or(w.t_em) {
+            u[i] = c.t_drive;
+        }
+        u[w.t_brake] = c.t_brake;
+        if let Some(i) = w.grade {
+            u[i] = grade;
+        }
+        let available = v.engine.full_load.torque(c.w_engine_target);
+        self.throttle = throttle_of(c.t_ice, available);
+        self.log.push(Decision {
+            t,
+            target_speed: target,
+            speed,
+            gear: 1,
+            wheel_torque_demand: wheel_torque,
+            throttle: self.throttle,
+            t_ice: c.t_ice,
+            t_em: c.t_drive,
+            t_brake: c.t_brake,
+        });
+    }
+}
+
+fn throttle_of(t: f64, available: f64) -> f64 {
+    if available > 0.0 {
+        (t / available).clamp(0.0, 1.0)
+    } else {
+        0.0
     }
 }

@@ -18,6 +18,9 @@ pub fn meters(v: &VehicleSpec) -> Vec<(&'static str, &'static str)> {
     if v.motor.is_some() {
         m.push(("E_em", "EM.e*EM.f"));
     }
+    if v.generator.is_some() {
+        m.push(("E_mg1", "MG1.e*MG1.f"));
+    }
     m.extend([
         ("E_brake", "brakes.e*brakes.f"),
         ("E_rolling", "rolling.e*rolling.f"),
@@ -55,6 +58,8 @@ pub struct Energies {
     pub ice: f64,
     /// Delivered by the motor at its shaft (negative: regenerated).
     pub em: f64,
+    /// Delivered by the generator (MG1) at its shaft (negative: generated).
+    pub generator: f64,
     /// Absorbed by the friction brakes.
     pub brakes: f64,
     /// Rolling resistance.
@@ -94,14 +99,23 @@ pub fn energy_balance(v: &VehicleSpec, trace: &Trace) -> Energies {
         let speed = at("v_vehicle", row);
         let wheel = speed / v.body.wheel_radius;
         let engine = at("ICE.f", row);
+        // The rotors of a power split or series car (zero otherwise).
+        let rotor = |m: Option<&bondcell_spec::Motor>, name: &str| {
+            let w = at(name, row);
+            m.filter(|_| v.generator.is_some())
+                .map_or(0.0, |m| 0.5 * m.inertia * w * w)
+        };
         0.5 * v.body.test_mass * speed * speed
             + 0.5 * v.body.wheel_inertia * wheel * wheel
             + 0.5 * v.engine.inertia * engine * engine
+            + rotor(v.generator.as_ref(), "MG1.f")
+            + rotor(v.motor.as_ref(), "EM.f")
     };
     let kinetic = kinetic_at(trace.rows.last()) - kinetic_at(trace.rows.first());
     let e = Energies {
         ice: last("E_ice") - first("E_ice"),
         em: last("E_em") - first("E_em"),
+        generator: last("E_mg1") - first("E_mg1"),
         brakes: last("E_brake") - first("E_brake"),
         rolling: last("E_rolling") - first("E_rolling"),
         aero: last("E_aero") - first("E_aero"),
@@ -123,9 +137,12 @@ pub fn energy_balance(v: &VehicleSpec, trace: &Trace) -> Energies {
         e.gearbox,
         e.accessories,
     ];
-    let residual = e.ice + e.em - losses.iter().sum::<f64>() - e.kinetic;
-    let moved =
-        e.ice.abs() + e.em.abs() + losses.iter().map(|x| x.abs()).sum::<f64>() + e.kinetic.abs();
+    let residual = e.ice + e.em + e.generator - losses.iter().sum::<f64>() - e.kinetic;
+    let moved = e.ice.abs()
+        + e.em.abs()
+        + e.generator.abs()
+        + losses.iter().map(|x| x.abs()).sum::<f64>()
+        + e.kinetic.abs();
     Energies {
         residual,
         relative_residual: if moved > 0.0 {

@@ -27,7 +27,7 @@ use bondcell_graph::{
     BondGraph, ElementKind as K, GraphBuilder, GraphErrors, LawText as L, SignalText as S,
 };
 use bondcell_spec::{
-    Fuel, FuelModel, Grade, LaunchDevice, MotorEfficiency, TorqueCurve, VehicleSpec,
+    Architecture, Fuel, FuelModel, Grade, LaunchDevice, MotorEfficiency, TorqueCurve, VehicleSpec,
 };
 
 /// The launch clutch's slip speed (rad/s) at which a clutch at capacity
@@ -61,6 +61,13 @@ pub fn has_launch_device(v: &VehicleSpec) -> bool {
 /// [`add_rotating_inertias`] comes after it, so that the car's (or the
 /// cell's) inertia keeps its state.
 pub fn add_powertrain(g: &mut GraphBuilder, v: &VehicleSpec) {
+    if matches!(
+        v.architecture,
+        Architecture::PowerSplit | Architecture::Series
+    ) {
+        crate::hybrid::add_hybrid_powertrain(g, v);
+        return;
+    }
     declare_inputs(g, v);
     add_engine(g, v);
     let input = match &v.launch {
@@ -100,12 +107,10 @@ fn has_gear_losses(v: &VehicleSpec) -> bool {
     v.transmission.efficiency.iter().any(|&e| e < 1.0)
 }
 
-fn add_engine(g: &mut GraphBuilder, v: &VehicleSpec) {
-    let e = &v.engine;
-    g.parameter("w_idle", e.idle_speed)
-        .parameter("w_max", e.max_speed);
-    g.signal("w_e", S::Flow("ICE".into()));
-    let curve = match &e.full_load {
+/// The engine's full-load torque at `w_e` as an expression (its
+/// parameters or table declared).
+pub(crate) fn full_load_curve(g: &mut GraphBuilder, v: &VehicleSpec) -> String {
+    match &v.engine.full_load {
         TorqueCurve::Parabola {
             peak_torque,
             peak_speed,
@@ -120,7 +125,15 @@ fn add_engine(g: &mut GraphBuilder, v: &VehicleSpec) {
             g.table("full_load", speed.clone(), torque.clone());
             "full_load(w_e)".to_string()
         }
-    };
+    }
+}
+
+fn add_engine(g: &mut GraphBuilder, v: &VehicleSpec) {
+    let e = &v.engine;
+    g.parameter("w_idle", e.idle_speed)
+        .parameter("w_max", e.max_speed);
+    g.signal("w_e", S::Flow("ICE".into()));
+    let curve = full_load_curve(g, v);
     let law = if has_launch_device(v) {
         // The engine idles on its own: a governor holds idle speed
         // against the accessories, and the driver's command adds to it.
@@ -139,12 +152,28 @@ fn add_engine(g: &mut GraphBuilder, v: &VehicleSpec) {
         .element(K::One, "engine", L::None);
     g.bond("ICE", "engine");
     if let Some(f) = &e.fuel {
-        add_fuel_rate(g, f);
+        let rate = fuel_rate(g, f);
+        g.signal("fuel_rate", S::Expr(rate));
     }
     add_accessories(g, v);
 }
 
-/// The signal `fuel_rate` (kg/s) from the engine's torque `T_e` and speed.
+/// A map written one row per speed (as the data files hold it) in the
+/// graph's order, one row per breakpoint of the second argument (torque):
+/// `z[j][i]` over `x[i]`, `y[j]`.
+pub(crate) fn by_second_argument(rows: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let columns = rows.first().map_or(0, Vec::len);
+    (0..columns)
+        .map(|j| {
+            rows.iter()
+                .map(|r| r.get(j).copied().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect()
+}
+
+/// The fuel rate (kg/s) from the engine's torque `T_e` and speed, as an
+/// expression.
 /// Injection is cut while the engine is motored above idle, if the car
 /// does; otherwise it burns at least its idle rate.
 ///
@@ -152,7 +181,7 @@ fn add_engine(g: &mut GraphBuilder, v: &VehicleSpec) {
 /// `if`): a comparison is a switching function the integrator stops at,
 /// and the fuel meter, which nothing else reads, should not move the
 /// steps of the motion.
-fn add_fuel_rate(g: &mut GraphBuilder, f: &Fuel) {
+pub(crate) fn fuel_rate(g: &mut GraphBuilder, f: &Fuel) -> String {
     g.signal("T_e", S::Effort("ICE".into()));
     let (burning, idle_positive) = match &f.model {
         FuelModel::Map(map) => {
@@ -160,7 +189,7 @@ fn add_fuel_rate(g: &mut GraphBuilder, f: &Fuel) {
                 "fuel_map",
                 map.speed.clone(),
                 map.torque.clone(),
-                map.rate.clone(),
+                by_second_argument(&map.rate),
             );
             // A map burns its zero-torque rate while motored: cutting
             // injection there is a jump.
@@ -185,13 +214,12 @@ fn add_fuel_rate(g: &mut GraphBuilder, f: &Fuel) {
             )
         }
     };
-    let rate = if f.overrun_cutoff && idle_positive {
+    if f.overrun_cutoff && idle_positive {
         format!("if(T_e <= 0 && w_e > 1.1*w_idle, 0, {burning})")
     } else {
         // Nothing to cut: the engine burns nothing without power.
         burning
-    };
-    g.signal("fuel_rate", S::Expr(rate));
+    }
 }
 
 /// Accessories draw `P_acc` from the battery of a hybrid (in `P_chg`) or
@@ -315,7 +343,12 @@ fn add_motor(g: &mut GraphBuilder, m: &bondcell_spec::Motor, shaft: &str) {
             torque,
             efficiency,
         } => {
-            g.table2("eta_map", speed.clone(), torque.clone(), efficiency.clone());
+            g.table2(
+                "eta_map",
+                speed.clone(),
+                torque.clone(),
+                by_second_argument(efficiency),
+            );
             g.signal("eta_em", S::Expr("eta_map(abs(w_m), T_em)".into()));
             "eta_em".to_string()
         }
@@ -367,7 +400,7 @@ fn add_gearbox(g: &mut GraphBuilder, v: &VehicleSpec, input: &str) {
     }
 }
 
-fn add_brakes(g: &mut GraphBuilder, v: &VehicleSpec) {
+pub(crate) fn add_brakes(g: &mut GraphBuilder, v: &VehicleSpec) {
     g.parameter("w0", v.brakes.fade_speed)
         .parameter("T_brake_max", v.brakes.max_torque);
     g.signal("w_w", S::Flow("brakes".into()));
@@ -379,7 +412,7 @@ fn add_brakes(g: &mut GraphBuilder, v: &VehicleSpec) {
     g.bond("wheel", "brakes");
 }
 
-fn add_battery(g: &mut GraphBuilder, v: &VehicleSpec) {
+pub(crate) fn add_battery(g: &mut GraphBuilder, v: &VehicleSpec) {
     let Some(b) = &v.battery else {
         return;
     };
@@ -454,6 +487,13 @@ pub fn add_road(g: &mut GraphBuilder, v: &VehicleSpec, wheel: &str) {
 /// the car through the held gear ratio. Declared after what loads the
 /// wheel shaft, so that the car's (or the cell's) inertia keeps the state.
 pub fn add_rotating_inertias(g: &mut GraphBuilder, v: &VehicleSpec) {
+    if matches!(
+        v.architecture,
+        Architecture::PowerSplit | Architecture::Series
+    ) {
+        crate::hybrid::add_hybrid_inertias(g, v);
+        return;
+    }
     if v.body.wheel_inertia > 0.0 {
         g.parameter("J_wheels", v.body.wheel_inertia);
         g.element(K::I, "wheels", L::value("J_wheels"));

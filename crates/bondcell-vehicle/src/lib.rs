@@ -21,6 +21,8 @@ mod energy;
 mod error;
 mod fuel;
 mod graph;
+mod hybrid;
+mod manage;
 mod planetary;
 mod road;
 mod run;
@@ -37,6 +39,8 @@ pub use graph::{
     add_powertrain, add_road, add_rotating_inertias, has_launch_device, powertrain,
     CLUTCH_SLIP_SPEED, IDLE_GOVERNOR_GAIN,
 };
+pub use hybrid::{add_hybrid_inertias, add_hybrid_powertrain, ENGINE_STOP_SPEED};
+pub use manage::{fuel_rate, rated_power, Commands, EnergyManager, OperatingLine};
 pub use planetary::{add_planetary, CARRIER_TF, MESH, RING_TF, SUN_TF};
 pub use road::road_force;
 pub use run::{initial_state, logged, run_cycle, RunOptions, Summary, VehicleModel, VehicleRun};

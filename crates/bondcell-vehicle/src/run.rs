@@ -30,8 +30,38 @@ pub fn logged(v: &VehicleSpec) -> Vec<&'static str> {
     if v.launch == bondcell_spec::LaunchDevice::Clutch {
         out.push("slip.f");
     }
+    if v.generator.is_some() {
+        out.extend(["MG1.e", "MG1.f", "EM.f"]);
+    }
+    if v.planetary.is_some() {
+        out.extend(PLANETARY_PORTS);
+    }
     out
 }
+
+/// The planetary set's torques and speeds at its three shafts.
+pub const PLANETARY_PORTS: [&str; 6] = [
+    "carrier_in.e",
+    "carrier_in.f",
+    "sun_out.e",
+    "sun_out.f",
+    "ring_out.e",
+    "ring_out.f",
+];
+
+/// The columns a power-split or series run adds to the CSV: the shaft
+/// speeds (rad/s), the machines' torques (N·m), the engine's on/off flag,
+/// and the trace's name of each.
+const HYBRID_COLUMNS: [(&str, &str); 8] = [
+    ("w_engine", "ICE.f"),
+    ("w_mg1", "MG1.f"),
+    ("w_mg2", "EM.f"),
+    ("w_ring", "ring_out.f"),
+    ("T_engine", "ICE.e"),
+    ("T_mg1", "MG1.e"),
+    ("T_mg2", "EM.e"),
+    ("engine_on", "engine_on"),
+];
 
 /// Settings of a run that are not the vehicle's: how it is integrated and
 /// recorded.
@@ -148,8 +178,15 @@ impl VehicleRun {
             .filter(|n| n.starts_with("E_"))
             .map(String::as_str)
             .collect();
-        let meters: Vec<Vec<f64>> = meter_names.iter().map(|m| col(m)).collect();
+        let mut meters: Vec<Vec<f64>> = meter_names.iter().map(|m| col(m)).collect();
         names.extend(meter_names.iter().map(|s| s.to_string()));
+        // A power split's or series car's shafts (a series car has no ring).
+        for (column, trace_name) in HYBRID_COLUMNS {
+            if let Some(c) = self.trace.column(trace_name) {
+                names.push(column.to_string());
+                meters.push(c);
+            }
+        }
         let mut rows = Vec::with_capacity(n);
         let mut d = 0;
         for (k, &t) in self.trace.time.iter().enumerate() {
