@@ -83,6 +83,20 @@ impl OperatingLine {
     }
 }
 
+/// The engine's best brake efficiency along `line` (0 without fuel data).
+pub fn best_efficiency(v: &VehicleSpec, line: &OperatingLine) -> f64 {
+    let Some(f) = &v.engine.fuel else {
+        return 0.0;
+    };
+    line.power
+        .iter()
+        .zip(&line.speed)
+        .filter(|(p, _)| **p > 0.0)
+        .map(|(p, w)| p / (fuel_rate(v, *w, p / w) * f.heating_value))
+        .filter(|e| e.is_finite())
+        .fold(0.0, f64::max)
+}
+
 /// The engine's largest power on its full-load curve (W).
 pub fn rated_power(v: &VehicleSpec) -> f64 {
     let e = &v.engine;
@@ -138,6 +152,8 @@ pub struct EnergyManager {
     rules: EnergyManagement,
     line: OperatingLine,
     rated: f64,
+    /// The engine's best brake efficiency on its line (fuel per work).
+    best_efficiency: f64,
     on: bool,
 }
 
@@ -151,10 +167,13 @@ impl EnergyManager {
         ) {
             return None;
         }
+        let line = OperatingLine::of(v);
+        let best_efficiency = best_efficiency(v, &line);
         Some(EnergyManager {
             rules: v.control.energy?,
-            line: OperatingLine::of(v),
+            line,
             rated: rated_power(v),
+            best_efficiency,
             on: false,
         })
     }
@@ -236,6 +255,10 @@ impl EnergyManager {
             let w_sun_max = 0.95 * mg1.max_speed;
             let floor = (rho * w_ring - w_sun_max) / (1.0 + rho);
             let ceiling = (rho * w_ring + w_sun_max) / (1.0 + rho);
+            let (lo, hi) = (floor.max(e.idle_speed), ceiling.min(e.max_speed));
+            if self.on && lo < hi {
+                w = self.least_loss_speed(v, power, w_ring, lo, hi);
+            }
             w = w.max(floor).min(ceiling).min(e.max_speed);
         }
         let t = if self.on && w > 0.0 {
@@ -244,6 +267,54 @@ impl EnergyManager {
             0.0
         };
         (w.max(0.0), t)
+    }
+}
+
+impl EnergyManager {
+    /// A power split's engine speed for `power` at ring speed `w_ring`,
+    /// between `lo` and `hi`: the least fuel power plus the electric
+    /// path's loss counted as fuel at the engine's best efficiency. The
+    /// share of the engine's power that MG1 converts, `T_sun·ω_sun`, goes
+    /// through both machines, losing `1 − η_MG1·η_MG2` of it; where the
+    /// engine's own line would make the sun turn backwards, MG1 motors on
+    /// power that MG2 generates (power circulation), and this moves the
+    /// engine up its speed range instead.
+    fn least_loss_speed(&self, v: &VehicleSpec, power: f64, w_ring: f64, lo: f64, hi: f64) -> f64 {
+        let (Some(set), Some(fuel)) = (&v.planetary, &v.engine.fuel) else {
+            return self.line.speed_at(power).clamp(lo, hi);
+        };
+        let rho = set.ratio();
+        let path = 1.0 - constant_efficiency(v.generator.as_ref()) * constant_efficiency(v.motor.as_ref());
+        let eta_best = self.best_efficiency.max(1e-3);
+        let cost = |w: f64| {
+            let t = power / w;
+            let sun = (t / (1.0 + rho)) * ((1.0 + rho) * w - rho * w_ring);
+            fuel_rate(v, w, t) * fuel.heating_value + path * sun.abs() / eta_best
+        };
+        let mut best = (lo, f64::INFINITY);
+        for i in 0..SPEEDS_TRIED {
+            let w = lo + (hi - lo) * i as f64 / (SPEEDS_TRIED - 1) as f64;
+            if v.engine.full_load.torque(w) * w < power {
+                continue;
+            }
+            let c = cost(w);
+            if c < best.1 {
+                best = (w, c);
+            }
+        }
+        best.0
+    }
+}
+
+/// A machine's efficiency each way (a map's mean).
+fn constant_efficiency(m: Option<&Motor>) -> f64 {
+    match m.map(|m| &m.efficiency) {
+        Some(bondcell_spec::MotorEfficiency::Constant(e)) => *e,
+        Some(bondcell_spec::MotorEfficiency::Map { efficiency, .. }) => {
+            let all: Vec<f64> = efficiency.iter().flatten().copied().collect();
+            all.iter().sum::<f64>() / all.len().max(1) as f64
+        }
+        None => 1.0,
     }
 }
 
