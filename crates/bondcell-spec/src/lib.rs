@@ -103,6 +103,11 @@ pub const SHIPPED_VEHICLES: &[Shipped] = &[
         path: "vehicles/prius_2004.toml",
         text: include_str!("../../../vehicles/prius_2004.toml"),
     },
+    Shipped {
+        name: "series_hev",
+        path: "vehicles/series_hev.toml",
+        text: include_str!("../../../vehicles/series_hev.toml"),
+    },
 ];
 
 /// Every cell file in `cells/`.
