@@ -509,6 +509,9 @@ pub struct EnergyManagement {
     pub thermostat_power: f64,
     /// Least engine power while it runs (W).
     pub min_engine_power: f64,
+    /// How fast the engine-speed target may move (rad/s²): the generator
+    /// then needs a torque it has, and MG2 a power it has, to follow.
+    pub max_engine_acceleration: f64,
 }
 
 /// The vehicle's controllers.
@@ -1181,6 +1184,11 @@ fn read_energy_management(t: &Table<'_>, architecture: Architecture) -> EnergyMa
         speed_gain: t.quantity("speed_gain", Kind::TorquePerAngularSpeed, Bound::Positive),
         thermostat_power: t.quantity_or("thermostat_power", Kind::Power, Bound::Positive, 0.0),
         min_engine_power: t.quantity_or("min_engine_power", Kind::Power, Bound::NonNegative, 0.0),
+        max_engine_acceleration: t.quantity(
+            "max_engine_acceleration",
+            Kind::AngularAcceleration,
+            Bound::Positive,
+        ),
     };
     if e.engine_off_power > e.engine_on_power {
         t.problem_here(Problem::Impossible(

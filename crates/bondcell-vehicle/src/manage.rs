@@ -155,6 +155,10 @@ pub struct EnergyManager {
     /// The engine's best brake efficiency on its line (fuel per work).
     best_efficiency: f64,
     on: bool,
+    /// The engine-speed target of the last sample (rad/s).
+    w_target: f64,
+    /// The controller's period (s).
+    period: f64,
 }
 
 impl EnergyManager {
@@ -175,6 +179,8 @@ impl EnergyManager {
             rated: rated_power(v),
             best_efficiency,
             on: false,
+            w_target: 0.0,
+            period: v.control.period,
         })
     }
 
@@ -205,7 +211,17 @@ impl EnergyManager {
             asked.max(r.min_engine_power)
         }
         .clamp(0.0, self.rated);
-        let (w_target, t_ice) = self.operating_point(v, power, speed);
+        let (w_wanted, _) = self.operating_point(v, power, speed);
+        // The target moves at most `max_engine_acceleration`; the torque
+        // is the power at the speed it holds.
+        let step = r.max_engine_acceleration * self.period;
+        let w_target = self.w_target + (w_wanted - self.w_target).clamp(-step, step);
+        self.w_target = w_target;
+        let t_ice = if self.on && w_target > 0.0 {
+            (power / w_target.max(v.engine.idle_speed)).min(v.engine.full_load.torque(w_target))
+        } else {
+            0.0
+        };
         let (t_drive, t_brake) = drive_and_brakes(v, wheel_torque, w_wheel, soc);
         Commands {
             engine_on: self.on,
@@ -284,7 +300,8 @@ impl EnergyManager {
             return self.line.speed_at(power).clamp(lo, hi);
         };
         let rho = set.ratio();
-        let path = 1.0 - constant_efficiency(v.generator.as_ref()) * constant_efficiency(v.motor.as_ref());
+        let path =
+            1.0 - constant_efficiency(v.generator.as_ref()) * constant_efficiency(v.motor.as_ref());
         let eta_best = self.best_efficiency.max(1e-3);
         let cost = |w: f64| {
             let t = power / w;

@@ -343,7 +343,11 @@ pub fn initial_state(
             .position(|n| n == name)
             .ok_or(VehicleError::MissingSignal { name })
     };
-    x0[index("car.p")?] = vehicle.body.test_mass * speed;
+    // On the test cell there is no car: its state is the cell rotor's,
+    // which the cell run sets (a road plant always has `car.p`).
+    if let Ok(i) = index("car.p") {
+        x0[i] = vehicle.body.test_mass * speed;
+    }
     if let Some(b) = &vehicle.battery {
         x0[index("battery.q")?] = b.initial_soc * b.capacity;
     }
