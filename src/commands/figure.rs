@@ -11,7 +11,15 @@ use crate::exit::{Failure, Outcome, Status};
 use crate::output::OutputSet;
 
 /// The figures this command can make.
-pub const FIGURES: [&str; 5] = ["fig4", "fig6", "fig7", "fig11", "fig12"];
+pub const FIGURES: [&str; 7] = [
+    "fig4",
+    "fig6",
+    "fig7",
+    "fig11",
+    "fig12",
+    "power_split",
+    "series_map",
+];
 
 /// `figure NAME|all`; fig11 and fig12 on the rig file `rig` (Table III's
 /// when `None`) with its `set` overrides.
@@ -53,6 +61,8 @@ pub fn run(
             "fig4" => fig4()?,
             "fig6" => fig6()?,
             "fig7" => fig7()?,
+            "power_split" => power_split()?,
+            "series_map" => series_map()?,
             "fig11" | "fig12" => {
                 let run = rig(rig_spec.as_ref())?;
                 if n == "fig11" {
@@ -237,4 +247,146 @@ fn rig(spec: Option<&bondcell_spec::RigSpec>) -> Result<bondcell_cell::RigRun, F
         None => bondcell_cell::RigConfig::default(),
     };
     bondcell_cell::run_rig(&config).map_err(fail)
+}
+
+fn shipped_run(name: &str, cycle: StandardCycle) -> Result<VehicleRun, Failure> {
+    let car = bondcell_spec::shipped_vehicle(name)
+        .ok_or_else(|| Failure::usage(format!("bondcell figure: no shipped vehicle `{name}`")))?;
+    run_cycle(&car, &cycle.load(), &RunOptions::default())
+        .map_err(|e| Failure::model(format!("bondcell figure: {e}")))
+}
+
+/// The 2004 Prius (power split) on UDDS: the three shafts, the machines'
+/// torques, the state of charge and the engine's on/off.
+fn power_split() -> Result<Figure, Failure> {
+    let run = shipped_run("prius_2004", StandardCycle::Udds)?;
+    let col = columns(&run);
+    let t = col("t");
+    let rpm = |c: &str| -> Vec<f64> {
+        col(c)
+            .iter()
+            .map(|w| w * 30.0 / std::f64::consts::PI)
+            .collect()
+    };
+    Ok(Figure::new("2004 Prius (power split) on UDDS")
+        .panel(
+            Panel::new("Speed [km/h]")
+                .title("vehicle on the trace")
+                .series("cycle", &t, &col("v_cycle_kmh"))
+                .series("vehicle", &t, &col("v_kmh")),
+        )
+        .panel(
+            Panel::new("Shaft speed [rpm]")
+                .title("engine (carrier), MG1 (sun), ring = MG2: (1+ρ)·ω_c = ω_s + ρ·ω_r")
+                .series("engine", &t, &rpm("w_engine"))
+                .series("MG1", &t, &rpm("w_mg1"))
+                .series("ring, MG2", &t, &rpm("w_ring")),
+        )
+        .panel(
+            Panel::new("Torque [N·m]")
+                .title("engine, MG1, MG2")
+                .series("engine", &t, &col("T_engine"))
+                .series("MG1", &t, &col("T_mg1"))
+                .series("MG2", &t, &col("T_mg2")),
+        )
+        .panel(
+            Panel::new("SOC, engine on")
+                .title("state of charge and the engine's on/off flag (×0.1 + 0.4)")
+                .series("SOC", &t, &col("soc"))
+                .series(
+                    "engine on",
+                    &t,
+                    &col("engine_on").iter().map(|x| 0.4 + 0.1 * x).collect::<Vec<_>>(),
+                )
+                .y_range(0.35, 0.75),
+        )
+        .caption(
+            "`bondcell vehicle --vehicle vehicles/prius_2004.toml --cycle udds`: MG1 holds the engine on its \
+             best-efficiency line (raised where MG1 would circulate power), MG2 fills the wheel torque and regenerates; \
+             the engine starts and stops by power demand and state of charge, with hysteresis.",
+        ))
+}
+
+/// The series car's engine operating points over UDDS (load following and
+/// thermostat) on its fuel map: full-load curve, lines of equal brake
+/// efficiency, the best-efficiency line.
+fn series_map() -> Result<Figure, Failure> {
+    let mut car = bondcell_spec::shipped_vehicle("series_hev")
+        .ok_or_else(|| Failure::usage("bondcell figure: no shipped series_hev".to_string()))?;
+    let rpm = 30.0 / std::f64::consts::PI;
+    let e = car.engine.clone();
+    let speeds: Vec<f64> = (0..=80)
+        .map(|i| e.idle_speed + (e.max_speed - e.idle_speed) * f64::from(i) / 80.0)
+        .collect();
+    let x: Vec<f64> = speeds.iter().map(|w| w * rpm).collect();
+    let full: Vec<f64> = speeds.iter().map(|&w| e.full_load.torque(w)).collect();
+    let lhv = e.fuel.as_ref().map_or(1.0, |f| f.heating_value);
+    let mut panel = Panel::new("Engine torque [N·m]").series("full load", &x, &full);
+    for level in [0.30, 0.34, 0.36, 0.37] {
+        // The least torque at each speed that reaches the efficiency.
+        let iso: Vec<f64> = speeds
+            .iter()
+            .zip(&full)
+            .map(|(&w, &tmax)| {
+                (1..=200)
+                    .map(|k| tmax * f64::from(k) / 200.0)
+                    .find(|&t| t * w / (bondcell_vehicle::fuel_rate(&car, w, t) * lhv) >= level)
+                    .unwrap_or(f64::NAN)
+            })
+            .collect();
+        panel = panel.series(format!("η = {:.0} %", level * 100.0), &x, &iso);
+    }
+    let line = bondcell_vehicle::OperatingLine::of(&car);
+    let (lx, ly): (Vec<f64>, Vec<f64>) = line
+        .power
+        .iter()
+        .zip(&line.speed)
+        .filter(|(p, _)| **p > 0.0)
+        .map(|(p, w)| (w * rpm, p / w))
+        .unzip();
+    panel = panel.series("best-efficiency line", &lx, &ly);
+    let mut mpg = Vec::new();
+    for operation in [
+        bondcell_spec::EngineOperation::LoadFollowing,
+        bondcell_spec::EngineOperation::Thermostat,
+    ] {
+        if let Some(em) = car.control.energy.as_mut() {
+            em.operation = operation;
+        }
+        let model = bondcell_vehicle::VehicleModel::new(&car)
+            .map_err(|e| Failure::model(format!("bondcell figure: {e}")))?;
+        let (run, _) = bondcell_vehicle::run_charge_balanced(
+            &model,
+            &StandardCycle::Udds.load(),
+            &RunOptions::default(),
+        )
+        .map_err(|e| Failure::model(format!("bondcell figure: {e}")))?;
+        mpg.push(run.summary.fuel.map_or(f64::NAN, |f| f.mpg_us));
+        let (w, t) = (
+            run.trace.column("ICE.f").unwrap_or_default(),
+            run.trace.column("ICE.e").unwrap_or_default(),
+        );
+        // Each fired second as a small cross (NaN breaks the line).
+        let (mut px, mut py) = (Vec::new(), Vec::new());
+        for k in (0..w.len()).step_by(10) {
+            if t[k] > 0.5 {
+                let (a, b) = (w[k] * rpm, t[k]);
+                px.extend([a - 30.0, a + 30.0, f64::NAN, a, a, f64::NAN]);
+                py.extend([b, b, f64::NAN, b - 1.5, b + 1.5, f64::NAN]);
+            }
+        }
+        let name = match operation {
+            bondcell_spec::EngineOperation::Thermostat => "thermostat (1 s)",
+            _ => "load following (1 s)",
+        };
+        panel = panel.series(name, &px, &py);
+    }
+    Ok(Figure::new("Series HEV: engine operating points on UDDS over the fuel map")
+        .x_label("Engine speed [rpm]")
+        .panel(panel.y_range(0.0, 120.0))
+        .caption(format!(
+            "vehicles/series_hev.toml on UDDS, charge-balanced: load following {:.1} mpg, thermostat {:.1} mpg. \
+             Lines of equal brake efficiency from the engine's fuel map; the best-efficiency line is the least fuel for each power.",
+            mpg[0], mpg[1]
+        )))
 }

@@ -61,6 +61,9 @@ impl Format {
 
 /// `draw MODEL`.
 pub fn draw_model(file: &Path, out: Option<&PathBuf>, format: Option<Format>) -> Outcome {
+    if file.extension().is_some_and(|e| e == "toml") {
+        return draw_vehicle(file, out, format);
+    }
     let model = model_file::load(file)?;
     let causality = bondcell_causality::assign(&model.graph);
     let name = file
@@ -74,6 +77,37 @@ pub fn draw_model(file: &Path, out: Option<&PathBuf>, format: Option<Format>) ->
         .and_then(|t| model_title(&t))
         .unwrap_or_else(|| name.clone());
     let drawing = draw(&model.graph, &causality).title(title);
+    let format = Format::resolve(format, out.map(PathBuf::as_path))?;
+    let out = out
+        .cloned()
+        .unwrap_or_else(|| PathBuf::from(format!("{name}.{}", format.extension())));
+    let bytes = match format {
+        Format::Svg => drawing.to_svg_string().into_bytes(),
+        Format::Png => drawing
+            .to_png(1600, 900)
+            .map_err(|e| Failure::usage(format!("bondcell draw: {e}")))?,
+    };
+    let mut set = OutputSet::new();
+    set.add(&out, bytes);
+    set.commit("bondcell draw")?;
+    eprintln!("{}: drawing written to {}", file.display(), out.display());
+    Ok(Status::Ok)
+}
+
+/// `bondcell draw vehicles/NAME.toml`: the bond graph a vehicle file
+/// builds (road, powertrain, battery), with its causality.
+fn draw_vehicle(file: &Path, out: Option<&PathBuf>, format: Option<Format>) -> Outcome {
+    let car = bondcell_spec::load_vehicle(file, &[])
+        .map_err(|e| Failure::usage(format!("{e}")))?
+        .spec;
+    let graph = bondcell_vehicle::powertrain(&car)
+        .map_err(|e| Failure::model(format!("bondcell draw: {e}")))?;
+    let causality = bondcell_causality::assign(&graph);
+    let name = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "vehicle".into());
+    let drawing = draw(&graph, &causality).title(car.name.clone());
     let format = Format::resolve(format, out.map(PathBuf::as_path))?;
     let out = out
         .cloned()

@@ -231,7 +231,7 @@ pub fn summary_json(s: &Summary) -> Value {
         "drive_quality_j2951": quality,
         "fuel": fuel_json(s),
         "energy_j": {
-            "ice": e.ice, "em": e.em, "brakes": e.brakes, "rolling": e.rolling, "aero": e.aero,
+            "ice": e.ice, "em": e.em, "generator": e.generator, "brakes": e.brakes, "rolling": e.rolling, "aero": e.aero,
             "grade": e.grade, "launch_device": e.launch_device, "gearbox": e.gearbox, "accessories": e.accessories,
             "kinetic_change": e.kinetic, "battery_terminals": e.battery,
         },
@@ -305,9 +305,14 @@ fn print_summary(s: &Summary) {
         .map(|(n, x)| format!("{n} {:.1}", x / 1e3))
         .collect();
     println!(
-        "  energy (kJ): engine {:.1}, motor {:.1}; {}; kinetic change {:.1}; balance residual {:.2e} of the energy moved",
+        "  energy (kJ): engine {:.1}, motor {:.1}{}; {}; kinetic change {:.1}; balance residual {:.2e} of the energy moved",
         e.ice / 1e3,
         e.em / 1e3,
+        if e.generator != 0.0 {
+            format!(", generator {:.1}", e.generator / 1e3)
+        } else {
+            String::new()
+        },
         listed.join(", "),
         e.kinetic / 1e3,
         e.relative_residual

@@ -53,8 +53,15 @@ fn planetary_holds(car: &VehicleSpec, run: &VehicleRun) {
 fn drives_the_cycle_charge_sustaining(run: &VehicleRun) -> f64 {
     let s = &run.summary;
     let tolerance = s.tolerance.as_ref().unwrap();
-    assert!(tolerance.excursions.is_empty() && tolerance.passes(), "{tolerance:?}");
-    assert!(s.energies.relative_residual < 1e-6, "{:e}", s.energies.relative_residual);
+    assert!(
+        tolerance.excursions.is_empty() && tolerance.passes(),
+        "{tolerance:?}"
+    );
+    assert!(
+        s.energies.relative_residual < 1e-6,
+        "{:e}",
+        s.energies.relative_residual
+    );
     let fuel = s.fuel.unwrap();
     let charge = fuel.charge.unwrap();
     assert!(charge.relative_to_fuel < 0.01, "{charge:?}");
@@ -74,7 +81,10 @@ fn prius_against_argonne(cycle: StandardCycle, argonne_mpg: f64) {
     // MG1 within its 10,000 rpm, the engine within 5000 rpm.
     let mg1 = car.generator.as_ref().unwrap();
     let w_mg1 = run.trace.column("MG1.f").unwrap();
-    assert!(w_mg1.iter().all(|w| w.abs() <= mg1.max_speed), "MG1 overspeeds");
+    assert!(
+        w_mg1.iter().all(|w| w.abs() <= mg1.max_speed),
+        "MG1 overspeeds"
+    );
     // The engine really stops and starts.
     let on = run.trace.column("engine_on").unwrap();
     let starts = on.windows(2).filter(|w| w[0] < 0.5 && w[1] > 0.5).count();
