@@ -1187,3 +1187,56 @@ fn figure_reads_the_rig_file_and_refuses_a_bad_one_before_running() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("fig11 and fig12 only"), "{err}");
 }
+
+#[test]
+fn the_power_split_draws_its_planetary_set_and_writes_its_shafts() {
+    let dir = std::env::temp_dir().join(format!("bondcell-split-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let svg = dir.join("prius.svg");
+    let (code, _, err) = bondcell(&[
+        "draw",
+        "vehicles/prius_2004.toml",
+        "--out",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for label in [
+        "TF:carrier_tf",
+        "TF:sun_tf",
+        "TF:ring_tf",
+        "MSe:MG1",
+        "MSe:EM",
+    ] {
+        assert!(text.contains(label), "the drawing lacks {label}");
+    }
+    let csv = dir.join("prius.csv");
+    let (code, out, err) = bondcell(&[
+        "vehicle",
+        "--vehicle",
+        "vehicles/prius_2004.toml",
+        "--cycle",
+        "eudc",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("generator"), "{out}");
+    let header = std::fs::read_to_string(&csv).unwrap();
+    let header = header.lines().next().unwrap().to_string();
+    for column in [
+        "w_engine",
+        "w_mg1",
+        "w_mg2",
+        "w_ring",
+        "T_engine",
+        "T_mg1",
+        "T_mg2",
+        "engine_on",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == column),
+            "no {column} in {header}"
+        );
+    }
+}

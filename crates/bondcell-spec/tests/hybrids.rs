@@ -32,7 +32,10 @@ fn the_prius_reads_as_a_power_split_with_the_toyota_set() {
 #[test]
 fn a_ring_no_larger_than_its_sun_is_refused_at_its_table() {
     let msg = refused(prius(), &["planetary.ring_teeth=30"]);
-    assert!(msg.contains("ring_teeth") && msg.contains("sun_teeth"), "{msg}");
+    assert!(
+        msg.contains("ring_teeth") && msg.contains("sun_teeth"),
+        "{msg}"
+    );
 }
 
 #[test]

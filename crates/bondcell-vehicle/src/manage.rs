@@ -38,6 +38,10 @@ pub struct OperatingLine {
     pub speed: Vec<f64>,
 }
 
+/// The engine-speed target's ceiling, as a share of the engine's highest
+/// speed.
+const GOVERNOR_MARGIN: f64 = 0.97;
+
 /// Points of the line, and speeds tried per point.
 const LINE_POINTS: usize = 60;
 const SPEEDS_TRIED: usize = 200;
@@ -211,7 +215,7 @@ impl EnergyManager {
             asked.max(r.min_engine_power)
         }
         .clamp(0.0, self.rated);
-        let (w_wanted, _) = self.operating_point(v, power, speed);
+        let w_wanted = self.operating_point(v, power, speed);
         // The target moves at most `max_engine_acceleration`; the torque
         // is the power at the speed it holds.
         let step = r.max_engine_acceleration * self.period;
@@ -251,10 +255,9 @@ impl EnergyManager {
         }
     }
 
-    /// The engine speed the generator holds and the engine's torque for
-    /// `power`: on the best-efficiency line, within the generator's speed
+    /// The engine speed the generator is to hold for `power`: on the best-efficiency line, within the generator's speed
     /// limit on a power split (and turning above `max_electric_speed`).
-    fn operating_point(&self, v: &VehicleSpec, power: f64, speed: f64) -> (f64, f64) {
+    fn operating_point(&self, v: &VehicleSpec, power: f64, speed: f64) -> f64 {
         let e = &v.engine;
         let mut w = if self.on {
             self.line.speed_at(power)
@@ -275,14 +278,11 @@ impl EnergyManager {
             if self.on && lo < hi {
                 w = self.least_loss_speed(v, power, w_ring, lo, hi);
             }
-            w = w.max(floor).min(ceiling).min(e.max_speed);
+            w = w.max(floor).min(ceiling);
         }
-        let t = if self.on && w > 0.0 {
-            (power / w).min(e.full_load.torque(w))
-        } else {
-            0.0
-        };
-        (w.max(0.0), t)
+        // The governor is proportional: its target stays a margin below
+        // the engine's limit, so that its overshoot does not pass it.
+        w.clamp(0.0, GOVERNOR_MARGIN * e.max_speed)
     }
 }
 

@@ -3,8 +3,8 @@
 //! the set's power balance along every run, the energy balance.
 //!
 //! Argonne's 2004 Prius on its dynamometer (mpg): UDDS 71, HWFET 67,
-//! US06 42. This model, charge-balanced (`run_charge_balanced`): UDDS 73,
-//! HWFET 63, US06 43 (the note in the report states them side by side).
+//! US06 42. This model, charge-balanced (`run_charge_balanced`): UDDS 75,
+//! HWFET 64, US06 43 (`--nocapture` prints them beside Argonne's).
 
 use bondcell_cycles::StandardCycle;
 use bondcell_spec::{shipped_vehicle, EngineOperation, VehicleSpec};
@@ -73,6 +73,15 @@ fn prius_against_argonne(cycle: StandardCycle, argonne_mpg: f64) {
     let run = balanced(&car, cycle);
     planetary_holds(&car, &run);
     let mpg = drives_the_cycle_charge_sustaining(&run);
+    eprintln!(
+        "{}: {mpg:.1} mpg, Argonne {argonne_mpg} ({:+.1} %)",
+        cycle.name(),
+        100.0 * (mpg / argonne_mpg - 1.0)
+    );
+    assert!(
+        run.summary.engine_within_limits,
+        "the engine left its curve"
+    );
     assert!(
         (mpg / argonne_mpg - 1.0).abs() < 0.10,
         "{}: {mpg:.1} mpg against Argonne's {argonne_mpg}",
