@@ -35,7 +35,7 @@ enum Command {
         after_help = "The rule ids in the report (CAU-003, CAU-008, ...): bondcell explain CAU-008."
     )]
     Check {
-        /// The model file (.bg).
+        /// The model file (.bg) or a vehicle file (.toml).
         file: PathBuf,
         /// Machine-readable report.
         #[arg(long)]
@@ -124,8 +124,9 @@ enum Command {
         #[command(flatten)]
         args: commands::cell::CellArgs,
     },
-    /// Draw a model's bond graph as in the paper: labels, half-arrows, causal
-    /// strokes, signals; derivative causality and algebraic loops in colour.
+    /// Draw a model's bond graph (or a vehicle file's, `.toml`) as in the
+    /// paper: labels, half-arrows, causal strokes, signals; derivative
+    /// causality and algebraic loops in colour.
     ///
     /// Example: bondcell draw models/fig9_extended_cell.bg --out fig9.svg
     Draw {
@@ -158,11 +159,13 @@ enum Command {
         format: Option<commands::render::Format>,
     },
     /// Recompute one of the paper's figures: fig4, fig6, fig7, fig11, fig12
-    /// (the last two run the scaled-down rig, about 20 s), or all.
+    /// (the last two run the scaled-down rig, about 20 s), or the hybrids'
+    /// power_split (the 2004 Prius on UDDS) and series_map (the series
+    /// car's engine on its fuel map), or all.
     ///
     /// Example: bondcell figure fig4 --out figures --format png
     Figure {
-        /// fig4, fig6, fig7, fig11, fig12 or all.
+        /// fig4, fig6, fig7, fig11, fig12, power_split, series_map or all.
         name: String,
         /// Output directory.
         #[arg(long, default_value = "figures")]
