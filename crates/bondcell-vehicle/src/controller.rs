@@ -352,6 +352,8 @@ impl PowertrainController {
             wheel_torque_demand: wheel_torque,
             throttle: self.throttle,
             t_ice: c.t_ice,
+            // The drive command: a power split's ring torque, a series
+            // car's motor torque.
             t_em: c.t_drive,
             t_brake: c.t_brake,
         });

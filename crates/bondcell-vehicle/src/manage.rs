@@ -14,7 +14,11 @@
 //! 3. **Operating point**: running, the engine gives that power (at least
 //!    `min_engine_power`, at most its rated) on its best-efficiency line,
 //!    the speed that burns least for the power ([`OperatingLine`]), which
-//!    the generator holds.
+//!    the generator holds; on a power split the speed that burns least
+//!    once the electric path's loss is counted as fuel, which keeps the
+//!    sun from turning backwards (power circulation) at highway speeds.
+//!    The target moves at most `max_engine_acceleration`, a margin below
+//!    the engine's top speed.
 //! 4. **The wheels**: the traction motor fills the wheel torque (on a power
 //!    split through the ring, beside the engine's share); braking, it
 //!    regenerates within its torque and power limits while the battery has
@@ -206,7 +210,7 @@ impl EnergyManager {
         let wheel_power = (wheel_torque * w_wheel).max(0.0);
         let charge = r.charge_gain * (r.soc_target - soc);
         let asked = wheel_power + v.accessory_power + charge;
-        self.switch(asked, speed, soc);
+        self.switch(asked, soc);
         let power = if !self.on {
             0.0
         } else if r.operation == EngineOperation::Thermostat {
@@ -238,7 +242,7 @@ impl EnergyManager {
     }
 
     /// The on/off rule with its hysteresis.
-    fn switch(&mut self, asked: f64, speed: f64, soc: f64) {
+    fn switch(&mut self, asked: f64, soc: f64) {
         let r = &self.rules;
         let (start, stop) = match r.operation {
             EngineOperation::Thermostat => (soc < r.soc_low, soc > r.soc_high),
@@ -247,7 +251,6 @@ impl EnergyManager {
                 asked < r.engine_off_power && soc > r.soc_low,
             ),
         };
-        let _ = speed;
         if !self.on && start {
             self.on = true;
         } else if self.on && stop {
