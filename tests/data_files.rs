@@ -131,7 +131,9 @@ fn bad_data_files_are_refused_with_their_place_and_exit_2() {
     let (code, _, err) = bondcell(&["vehicle", "--vehicle", &orphan.to_string_lossy()]);
     assert_eq!(code, 2);
     assert!(
-        err.contains("neither a shipped vehicle (paper_hev, ford_fusion_2012)"),
+        err.contains(
+            "neither a shipped vehicle (paper_hev, ford_fusion_2012, prius_2004, series_hev)"
+        ),
         "{err}"
     );
     // A wrong unit in an override, on the cell.
