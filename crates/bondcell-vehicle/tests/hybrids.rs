@@ -94,6 +94,26 @@ fn prius_against_argonne(cycle: StandardCycle, argonne_mpg: f64) {
         w_mg1.iter().all(|w| w.abs() <= mg1.max_speed),
         "MG1 overspeeds"
     );
+    // The plant's fuel rate is the map's, read one row per speed as the
+    // file writes it (bilinear, computed here independently).
+    let (w_e, t_e, rate) = (
+        run.trace.column("ICE.f").unwrap(),
+        run.trace.column("ICE.e").unwrap(),
+        run.trace.column("fuel_rate").unwrap(),
+    );
+    let mut checked = 0;
+    for k in 0..w_e.len() {
+        if rate[k] > 0.0 {
+            let expected = bondcell_vehicle::fuel_rate(&car, w_e[k], t_e[k]);
+            assert!(
+                (rate[k] - expected).abs() < 1e-9 * expected,
+                "{} vs {expected}",
+                rate[k]
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "{checked} fired samples");
     // The engine really stops and starts.
     let on = run.trace.column("engine_on").unwrap();
     let starts = on.windows(2).filter(|w| w[0] < 0.5 && w[1] > 0.5).count();
@@ -111,8 +131,7 @@ fn the_prius_on_hwfet_meets_the_trace_and_argonne_s_67_mpg_within_10_percent() {
 }
 
 #[test]
-#[ignore = "a minute; run with --ignored"]
-fn the_prius_on_us06_is_near_argonne_s_42_mpg() {
+fn the_prius_on_us06_is_within_10_percent_of_argonne_s_42_mpg() {
     prius_against_argonne(StandardCycle::Us06, 42.0);
 }
 
