@@ -57,9 +57,10 @@ pub use rig::{
     RigSimulationSpec, RigSpec, RigSpeedSensor, ShaftSpec, VoltsPerHertzLaw,
 };
 pub use vehicle::{
-    interpolate, Architecture, Battery, Body, Brakes, Control, Driver, Engine, Fuel, FuelMap,
-    FuelModel, Grade, LaunchDevice, Motor, MotorEfficiency, RoadLoad, ShiftCurve, ShiftSchedule,
-    Shifting, Strategy, TorqueCurve, Transmission, VehicleSpec,
+    interpolate, Architecture, Battery, Body, Brakes, Control, Driver, EnergyManagement, Engine,
+    EngineOperation, Fuel, FuelMap, FuelModel, Grade, LaunchDevice, Motor, MotorEfficiency,
+    PlanetaryGear, RoadLoad, ShiftCurve, ShiftSchedule, Shifting, Strategy, TorqueCurve,
+    Transmission, VehicleSpec,
 };
 
 /// Standard gravity (m/s²), the default of `vehicle.gravity`.
@@ -96,6 +97,16 @@ pub const SHIPPED_VEHICLES: &[Shipped] = &[
         name: "ford_fusion_2012",
         path: "vehicles/ford_fusion_2012.toml",
         text: include_str!("../../../vehicles/ford_fusion_2012.toml"),
+    },
+    Shipped {
+        name: "prius_2004",
+        path: "vehicles/prius_2004.toml",
+        text: include_str!("../../../vehicles/prius_2004.toml"),
+    },
+    Shipped {
+        name: "series_hev",
+        path: "vehicles/series_hev.toml",
+        text: include_str!("../../../vehicles/series_hev.toml"),
     },
 ];
 
