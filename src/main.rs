@@ -81,6 +81,30 @@ enum Command {
         /// (stable inside the unit circle).
         #[arg(long)]
         sampled: bool,
+        /// The frequency response of one channel instead: magnitude and
+        /// phase of `--input U` (named without a value) to `--output Y`
+        /// against frequency; with --out, a PNG and the CSV beside it.
+        ///
+        /// Example: bondcell linearize models/fig5_cell.bg --bode --input T_pwt --output w --out bode.png
+        #[arg(long)]
+        bode: bool,
+        /// With --bode: the channel's output (a state, bond variable or signal).
+        #[arg(long, requires = "bode")]
+        output: Option<String>,
+        /// With --bode: the figure (PNG); the CSV is written beside it.
+        #[arg(long, value_name = "FILE.png", requires = "bode")]
+        out: Option<PathBuf>,
+        /// With --bode: lowest angular frequency (rad/s; default two
+        /// decades below the slowest mode).
+        #[arg(long, requires = "bode")]
+        from: Option<f64>,
+        /// With --bode: highest angular frequency (rad/s; default two
+        /// decades above the fastest mode).
+        #[arg(long, requires = "bode")]
+        to: Option<f64>,
+        /// With --bode: number of log-spaced frequencies.
+        #[arg(long, default_value_t = 400, requires = "bode")]
+        points: usize,
         /// Machine-readable output.
         #[arg(long)]
         json: bool,
@@ -320,6 +344,12 @@ fn main() -> ExitCode {
             input,
             parameters,
             sampled,
+            bode,
+            output,
+            out,
+            from,
+            to,
+            points,
             json,
         } => commands::linearize::run(
             &file,
@@ -327,7 +357,16 @@ fn main() -> ExitCode {
             &state,
             &input,
             &parameters.set,
-            commands::linearize::View { sampled, json },
+            commands::linearize::View {
+                sampled,
+                json,
+                bode: bode.then_some(commands::linearize::BodeFlags {
+                    output,
+                    out,
+                    range: (from, to),
+                    points,
+                }),
+            },
         ),
         Command::Cycle {
             action: CycleAction::List,

@@ -1239,4 +1239,89 @@ fn the_power_split_draws_its_planetary_set_and_writes_its_shafts() {
             "no {column} in {header}"
         );
     }
+
+/// `linearize --bode` against the closed forms of the two channels: the
+/// cell of Fig. 5, `T_pwt → w`, `H = 1/(J·s + R)`; the PI cruise control,
+/// `r → v`, `H = (kp·s + ki)/(m·s² + (b + kp)·s + ki)`.
+#[test]
+fn bode_of_a_model_matches_its_transfer_function() {
+    let dir = std::env::temp_dir().join(format!("bondcell-bode-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    type Closed = fn(f64) -> (f64, f64);
+    let cases: [(&str, &str, &str, Closed); 2] = [
+        ("models/fig5_cell.bg", "T_pwt", "w", |w| {
+            let (j, r) = (0.252, 1.2);
+            (
+                1.0 / (r * r + j * j * w * w).sqrt(),
+                -(j * w / r).atan().to_degrees(),
+            )
+        }),
+        ("models/reference/pi_cruise.bg", "r", "v", |w| {
+            let (m, b, kp, ki) = (1000.0, 50.0, 800.0, 200.0);
+            // numerator ki + j·kp·w, denominator ki − m·w² + j·(b + kp)·w
+            let (nr, ni, dr, di) = (ki, kp * w, ki - m * w * w, (b + kp) * w);
+            let mag = (nr * nr + ni * ni).sqrt() / (dr * dr + di * di).sqrt();
+            (mag, (ni.atan2(nr) - di.atan2(dr)).to_degrees())
+        }),
+    ];
+    for (model, u, y, closed) in cases {
+        let png = dir.join(format!("{u}.png"));
+        let (code, out, err) = bondcell(&[
+            "linearize",
+            model,
+            "--bode",
+            "--input",
+            u,
+            "--output",
+            y,
+            "--out",
+            png.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{out}{err}");
+        assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+        let csv = std::fs::read_to_string(png.with_extension("csv")).unwrap();
+        let mut rows = 0;
+        for line in csv.lines().skip(1) {
+            let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+            let (mag, phase) = closed(v[0]);
+            assert!(
+                (v[2] / mag - 1.0).abs() < 1e-9,
+                "{model} at {} rad/s: |H| {} vs {mag}",
+                v[0],
+                v[2]
+            );
+            assert!(
+                (v[4] - phase).abs() < 1e-7,
+                "{model} at {} rad/s: phase {} vs {phase}",
+                v[0],
+                v[4]
+            );
+            rows += 1;
+        }
+        assert_eq!(rows, 400);
+    }
+    // Flags that only mean something with --bode, and a channel not named.
+    let (code, _, _) = bondcell(&["linearize", "models/fig5_cell.bg", "--output", "w"]);
+    assert_eq!(code, 2);
+    let (code, _, err) = bondcell(&[
+        "linearize",
+        "models/fig5_cell.bg",
+        "--bode",
+        "--output",
+        "w",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--input U"), "{err}");
+    let (code, _, err) = bondcell(&[
+        "linearize",
+        "models/fig5_cell.bg",
+        "--bode",
+        "--input",
+        "nope",
+        "--output",
+        "w",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no input `nope`"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -9,12 +9,74 @@ use crate::exit::{Failure, Outcome, Status};
 use crate::model_file;
 
 /// What to show.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct View {
     /// The sampled loop's period map instead of the continuous modes.
     pub sampled: bool,
     /// JSON instead of text.
     pub json: bool,
+    /// The frequency response of one channel instead of the matrices.
+    pub bode: Option<BodeFlags>,
+}
+
+/// The flags of `--bode` as given.
+#[derive(Clone, Debug)]
+pub struct BodeFlags {
+    /// `--output Y`.
+    pub output: Option<String>,
+    /// `--out FILE.png`.
+    pub out: Option<std::path::PathBuf>,
+    /// `--from`, `--to` (rad/s).
+    pub range: (Option<f64>, Option<f64>),
+    /// `--points`.
+    pub points: usize,
+}
+
+/// With `--bode`, the one `--input` written without `=VALUE` names the
+/// channel's input; the others are operating-point values.
+fn split_inputs(inputs: &[String], bode: bool) -> Result<(Vec<String>, Option<String>), Failure> {
+    let (named, values): (Vec<&String>, Vec<&String>) =
+        inputs.iter().partition(|s| !s.contains('='));
+    if !bode {
+        return Ok((inputs.to_vec(), None));
+    }
+    match named.as_slice() {
+        [one] => Ok((values.into_iter().cloned().collect(), Some(one.to_string()))),
+        [] => Err(Failure::usage(
+            "bondcell linearize --bode: name the channel's input with --input U (an `input` of the model)",
+        )),
+        _ => Err(Failure::usage(format!(
+            "bondcell linearize --bode: one channel at a time; --input names {} inputs without a value",
+            named.len()
+        ))),
+    }
+}
+
+/// The request of `--bode`, its output checked against the model.
+fn bode_request(
+    flags: &BodeFlags,
+    input: String,
+    plant: &Plant,
+) -> Result<(crate::commands::bode::BodeRequest, usize), Failure> {
+    let output = flags.output.clone().ok_or_else(|| {
+        Failure::usage("bondcell linearize --bode: name the channel's output with --output Y")
+    })?;
+    let u = plant.input_index(&input).ok_or_else(|| {
+        Failure::usage(format!(
+            "bondcell linearize --bode: no input `{input}` (inputs: {})",
+            plant.input_names().join(", ")
+        ))
+    })?;
+    Ok((
+        crate::commands::bode::BodeRequest {
+            input,
+            output,
+            out: flags.out.clone(),
+            range: flags.range,
+            points: flags.points,
+        },
+        u,
+    ))
 }
 
 /// Run `linearize` at time `t` with the given states and inputs (zero
@@ -28,9 +90,18 @@ pub fn run(
     view: View,
 ) -> Outcome {
     let as_json = view.json;
+    if view.bode.is_some() && view.sampled {
+        return Err(Failure::usage(
+            "bondcell linearize: --bode is the continuous linearisation's response; it does not combine with --sampled",
+        ));
+    }
+    let (inputs, channel_input) = split_inputs(inputs, view.bode.is_some())?;
     let model = model_file::load(path)?;
     let sys = model_file::derive(&model)?;
     let mut builder = Plant::builder(&sys);
+    if let Some(y) = view.bode.as_ref().and_then(|b| b.output.as_deref()) {
+        builder = builder.outputs(&[y]);
+    }
     for (n, v) in model_file::settings(set, "set")? {
         builder = builder.set(&n, v);
     }
@@ -52,7 +123,7 @@ pub fn run(
         x[i] = v;
     }
     let mut u = vec![0.0; plant.input_names().len()];
-    for (n, v) in model_file::settings(inputs, "input")? {
+    for (n, v) in model_file::settings(&inputs, "input")? {
         let i = plant.input_index(&n).ok_or_else(|| {
             Failure::usage(format!(
                 "bondcell linearize: no input `{n}` (inputs: {})",
@@ -67,6 +138,15 @@ pub fn run(
     let lin = linearize(&mut plant, t, &x, &u).map_err(|e| Failure::model(e.to_string()))?;
     let ev = eigenvalues(&lin.a, lin.n)
         .ok_or_else(|| Failure::model("the eigenvalue iteration did not converge"))?;
+    if let (Some(flags), Some(input)) = (&view.bode, channel_input) {
+        let (req, u) = bode_request(flags, input, &plant)?;
+        // The builder was given the one output: it is the last.
+        let y = lin
+            .p
+            .checked_sub(1)
+            .ok_or_else(|| Failure::model("bondcell linearize --bode: the model has no outputs"))?;
+        return crate::commands::bode::run(path, &lin, (u, y), &ev, &req, as_json);
+    }
     let rows = |m: &[f64], r: usize, c: usize| -> Vec<Vec<f64>> {
         (0..r).map(|i| m[i * c..(i + 1) * c].to_vec()).collect()
     };

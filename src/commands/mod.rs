@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod bode;
 pub mod cell;
 pub mod check;
 pub mod cycle;
