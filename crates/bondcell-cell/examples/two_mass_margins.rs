@@ -9,6 +9,7 @@
 //!
 //! `cargo run --release -p bondcell-cell --example two_mass_margins [RATE_HZ…]`
 //! (default: the map's rates, 100 Hz – 20 kHz). About 2 s per rate.
+//! `VERBOSE=1` lists every point's margins.
 
 use bondcell_cell::extended::{point_loop, MapConfig, Variant, MAP_RATES};
 
@@ -45,10 +46,22 @@ fn main() {
                     match point_loop(&cfg, k, rate, Variant::TwoMassObserver) {
                         Ok(pl) if pl.modes.stable() => {
                             let m = pl.closed.margins();
+                            if std::env::var("VERBOSE").is_ok() {
+                                println!(
+                                    "  K {k:9.3e} J×{ej} K×{ek}: GM {:6.1} dB PM {:6.1}°",
+                                    m.gain_margin_db(),
+                                    m.phase_margin_deg()
+                                );
+                            }
                             gm = gm.min(m.gain_margin_db());
                             pm = pm.min(m.phase_margin_deg());
                         }
-                        Ok(_) => unstable += 1,
+                        Ok(_) => {
+                            if std::env::var("VERBOSE").is_ok() {
+                                println!("  K {k:9.3e} J×{ej} K×{ek}: UNSTABLE");
+                            }
+                            unstable += 1
+                        }
                         Err(e) => {
                             println!("  {rate} Hz, K {k:.2e}, assumed ({ej}, {ek}): {e}");
                             unstable += 1;
