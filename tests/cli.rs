@@ -1325,3 +1325,39 @@ fn bode_of_a_model_matches_its_transfer_function() {
     assert!(err.contains("no input `nope`"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `cell` warns where the stability map calls its controller unstable on
+/// a compliant shaft (issue 19): the default virtual-vehicle gains (kp 50,
+/// ki 2500) sensorless at 1 kHz between 5.6·10² and 3.2·10³ N·m/rad; the
+/// two-mass controller and the torque sensor nowhere on the map.
+#[test]
+fn cell_warns_when_its_controller_is_unstable_on_a_compliant_shaft() {
+    let dir = std::env::temp_dir().join(format!("bondcell-warn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("creep.csv");
+    std::fs::write(&path, "t,speed\n0,0\n1,2\n2,2\n").unwrap();
+    let cycle = path.to_str().unwrap();
+    let warning = |extra: &[&str]| {
+        let mut args = vec!["cell", "--cycle", cycle, "--json"];
+        args.extend_from_slice(extra);
+        let (code, out, err) = bondcell(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+        (j["stability_warning"].clone(), err)
+    };
+    let (w, err) = warning(&["--observer", "0.005"]);
+    let text = w.as_str().unwrap_or_default();
+    assert!(
+        text.contains("sensorless") && text.contains("5.62e2–3.16e3 N·m/rad"),
+        "{w}"
+    );
+    assert!(
+        err.contains("warning: at 1000 Hz the virtual vehicle"),
+        "{err}"
+    );
+    assert!(warning(&["--observer", "0.005", "--mode", "two-mass"])
+        .0
+        .is_null());
+    assert!(warning(&[]).0.is_null());
+    let _ = std::fs::remove_dir_all(&dir);
+}

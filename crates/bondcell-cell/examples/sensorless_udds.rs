@@ -84,6 +84,28 @@ fn main() {
         rows.iter().map(|r| r[ie].abs()).fold(0.0, f64::max),
         run.comparison.rms_speed_error_kmh
     );
+    // Away from the ECU samples where the road passes idle within 0.03
+    // km/h (2 s after each), as tests/coupled.rs asserts.
+    let idle = paper_hev().engine.idle_speed;
+    let tr = &run.road.trace;
+    let (we, vr) = (tr.column("ICE.f").unwrap(), tr.column("v_vehicle").unwrap());
+    let near: Vec<f64> = tr
+        .time
+        .iter()
+        .zip(we.iter().zip(&vr))
+        .filter(|(_, (&we, &v))| v > 0.1 && (we - idle).abs() < we / v * 0.03 / 3.6)
+        .map(|(&t, _)| t)
+        .collect();
+    let away = rows
+        .iter()
+        .filter(|r| ((r[it] * 10.0).round() - r[it] * 10.0).abs() < 1e-6)
+        .filter(|r| !near.iter().any(|&f| r[it] > f - 1e-9 && r[it] <= f + 2.0))
+        .map(|r| r[ie].abs())
+        .fold(0.0, f64::max);
+    println!(
+        "  away from the {} near-idle ECU samples: max {away:.4} km/h (0.1 s grid)",
+        near.len()
+    );
     let coarse_only = std::env::var("COARSE").is_ok();
     let mut worst: Vec<&Vec<f64>> = rows
         .iter()
