@@ -42,7 +42,11 @@ fn main() {
         _ => StandardCycle::Udds,
     };
     let mut cell = paper_cell();
-    cell.torque = TorqueReading::Observer(tau);
+    cell.torque = if std::env::var("SENSOR").is_ok() {
+        TorqueReading::Sensor
+    } else {
+        TorqueReading::Observer(tau)
+    };
     cell.speed = if counts == 0 {
         SpeedSensor::Ideal
     } else {
@@ -54,11 +58,30 @@ fn main() {
             ki: ki.parse().unwrap(),
         };
     }
+    // SHAFT=K,D,J: a compliant shaft of stiffness K (N·m/rad), damping D
+    // (N·m·s/rad) with J (kg·m²) on the powertrain's side; the two-mass
+    // mode is told it.
+    let shaft = std::env::var("SHAFT").ok().map(|s| {
+        let v: Vec<f64> = s.split(',').map(|x| x.parse().unwrap()).collect();
+        bondcell_spec::CellShaft {
+            stiffness: v[0],
+            damping: v[1],
+            powertrain_inertia: v[2],
+        }
+    });
+    cell.shaft = shaft;
     if mode == "two-mass" {
-        cell.mode = EmulationMode::TwoMass {
-            powertrain_inertia: 0.0,
-            stiffness: f64::INFINITY,
-            damping: 0.0,
+        cell.mode = match shaft {
+            None => EmulationMode::TwoMass {
+                powertrain_inertia: 0.0,
+                stiffness: f64::INFINITY,
+                damping: 0.0,
+            },
+            Some(s) => EmulationMode::TwoMass {
+                powertrain_inertia: s.powertrain_inertia,
+                stiffness: s.stiffness,
+                damping: s.damping,
+            },
         };
     }
     let options = CellOptions {
@@ -84,6 +107,20 @@ fn main() {
         rows.iter().map(|r| r[ie].abs()).fold(0.0, f64::max),
         run.comparison.rms_speed_error_kmh
     );
+    if let (Some(s), Some(p)) = (shaft, run.trace.column("Jpwt.p")) {
+        let road_v = run.road.trace.column("v_vehicle").unwrap();
+        let n = p.len().min(road_v.len());
+        let (mut worst, mut coarse) = (0.0f64, 0.0f64);
+        for k in 0..n {
+            let e = (0.32 * p[k] / s.powertrain_inertia - road_v[k]).abs() * 3.6;
+            worst = worst.max(e);
+            let t = run.trace.time[k];
+            if ((t * 10.0).round() - t * 10.0).abs() < 1e-6 {
+                coarse = coarse.max(e);
+            }
+        }
+        println!("  the powertrain's side of the shaft against the road: max {worst:.4} km/h (at the output grid), {coarse:.4} (0.1 s)");
+    }
     // Away from the ECU samples where the road passes idle within 0.03
     // km/h (2 s after each), as tests/coupled.rs asserts.
     let idle = paper_hev().engine.idle_speed;

@@ -6,7 +6,7 @@
 use bondcell_graph::{
     BondGraph, ElementKind as K, GraphBuilder, GraphErrors, LawText as L, SignalText as S,
 };
-use bondcell_spec::{CellLoss, CellSpec, VehicleSpec};
+use bondcell_spec::{CellLoss, CellShaft, CellSpec, VehicleSpec};
 use bondcell_vehicle::add_road;
 
 /// The road of `vehicle` driven by a torque `T_pwt` at the wheel shaft:
@@ -95,11 +95,39 @@ pub fn add_cell(g: &mut GraphBuilder, cell: &CellSpec, wheel_radius: f64, wheel:
         // The shaft angle, for the encoder: a C of zero stiffness integrates
         // the speed and exerts no torque.
         .element(K::C, "angle", L::effort("0*q"));
-    g.named_bond("shaft", wheel, "cell")
-        .bond("cell", "Jcell")
+    match cell.shaft {
+        None => {
+            g.named_bond("shaft", wheel, "cell");
+        }
+        Some(shaft) => add_compliant_shaft(g, &shaft, wheel),
+    }
+    g.bond("cell", "Jcell")
         .bond("cell", "Rcell")
         .bond("cell", "machine")
         .bond("cell", "angle");
+}
+
+/// Fig. 9 with the paper's fix between the powertrain's 1-junction `wheel`
+/// and the cell's: the inertia on the powertrain's side `Jpwt` on `wheel`,
+/// a 0-junction `coupling` (the shaft torque) whose third bond goes to
+/// the twist rate `twist` with the spring `Cshaft` (compliance `1/K`) and
+/// the damper `Rshaft` in parallel; the bond `shaft` from `coupling` to
+/// the cell carries the torque the sensor reads and the cell's speed.
+fn add_compliant_shaft(g: &mut GraphBuilder, shaft: &CellShaft, wheel: &str) {
+    g.parameter("J_pwt", shaft.powertrain_inertia)
+        .parameter("C_shaft", 1.0 / shaft.stiffness)
+        .parameter("R_shaft", shaft.damping);
+    g.element(K::I, "Jpwt", L::value("J_pwt"))
+        .element(K::Zero, "coupling", L::None)
+        .element(K::One, "twist", L::None)
+        .element(K::C, "Cshaft", L::value("C_shaft"))
+        .element(K::R, "Rshaft", L::value("R_shaft"));
+    g.bond(wheel, "Jpwt")
+        .bond(wheel, "coupling")
+        .bond("coupling", "twist")
+        .bond("twist", "Cshaft")
+        .bond("twist", "Rshaft");
+    g.named_bond("shaft", "coupling", "cell");
 }
 
 /// The powertrain of `vehicle` on the test cell `cell`. The wheels are not

@@ -245,3 +245,51 @@ fn the_grid_sees_the_cell_machine_through_its_efficiencies() {
         "net {net}, loss {loss}, road {dissipated}"
     );
 }
+
+/// A compliant coupling on the cell (`[cell.shaft]`, Fig. 9 with the
+/// paper's fix): the shaft's twist is a state (integral causality, the
+/// powertrain's side has its inertia), and on a stiff coupling (10⁵
+/// N·m/rad, 0.5 kg·m² on the powertrain's side: a 71 Hz mode) the virtual
+/// vehicle with the torque sensor still follows the road over UDDS, on
+/// both sides of the shaft. (Softer couplings, 10³–10⁴ N·m/rad, make the
+/// powertrain's side ring up to the engine's speed limit under the
+/// ECU's torque steps: `examples/sensorless_udds.rs` with SHAFT.)
+#[test]
+fn a_stiff_coupling_on_the_cell_still_emulates_the_road() {
+    let shaft = bondcell_spec::CellShaft {
+        stiffness: 1e5,
+        damping: 1.0,
+        powertrain_inertia: 0.5,
+    };
+    let cell = cell_with(|c| c.shaft = Some(shaft));
+    let model =
+        bondcell_cell::CellModel::new(&paper_hev(), &cell, bondcell_sim::Backend::Interpreter)
+            .unwrap();
+    let states = model.plant().state_names();
+    assert!(
+        states.iter().any(|s| s == "Cshaft.q") && states.iter().any(|s| s == "Jpwt.p"),
+        "{states:?}"
+    );
+    let run = run_on_cell(
+        &paper_hev(),
+        &cell,
+        &StandardCycle::Udds.load(),
+        &CellOptions::default(),
+    )
+    .unwrap();
+    let k = run.comparison;
+    assert!(
+        k.max_speed_error_kmh < 0.05,
+        "cell side: max {} km/h",
+        k.max_speed_error_kmh
+    );
+    let p = run.trace.column("Jpwt.p").unwrap();
+    let road = run.road.trace.column("v_vehicle").unwrap();
+    let r_w = paper_hev().body.wheel_radius;
+    let worst = p
+        .iter()
+        .zip(&road)
+        .map(|(p, v)| (r_w * p / shaft.powertrain_inertia - v).abs() * 3.6)
+        .fold(0.0, f64::max);
+    assert!(worst < 0.05, "powertrain side: max {worst} km/h");
+}

@@ -186,6 +186,24 @@ pub struct CellSpec {
     /// for the vehicle's own losses on the cell (SAE J2264, GTR 15 Annex 4
     /// §8.1.3). `None`: the vehicle's road load as it is.
     pub road_load_set: Option<SetCoefficients>,
+    /// A compliant shaft between the powertrain and the cell
+    /// (`[cell.shaft]`); `None`: rigid, as in Fig. 5.
+    pub shaft: Option<CellShaft>,
+}
+
+/// The coupling of Fig. 9 with the paper's fix: a shaft of stiffness `K`
+/// with a parallel damper, and the inertia on the powertrain's side of it
+/// (hub, adapter), which the rigid cell lumps into the cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellShaft {
+    /// Stiffness `K` (N·m/rad).
+    pub stiffness: f64,
+    /// Damping `d` (N·m·s/rad).
+    pub damping: f64,
+    /// Inertia on the powertrain's side of the shaft (kg·m²), `> 0`: with
+    /// none, the powertrain's torque source would fix the shaft's torque
+    /// (Fig. 9's derivative causality).
+    pub powertrain_inertia: f64,
 }
 
 /// A road load `A + B·v + C·v²` the cell applies (N, N·s/m, N·s²/m²), and
@@ -227,7 +245,7 @@ pub(crate) fn read(root: &Table<'_>) -> CellSpec {
     let name = root
         .opt_string("name")
         .unwrap_or_else(|| "test cell".into());
-    let (machine, rate, grid, (mode, torque, standstill), speed, road_load_set) =
+    let (machine, rate, grid, (mode, torque, standstill), speed, (road_load_set, shaft)) =
         crate::vehicle::with_table(root, "cell", |c| {
             let (machine, rate, grid) = read_machine(c);
             (
@@ -236,7 +254,7 @@ pub(crate) fn read(root: &Table<'_>) -> CellSpec {
                 grid,
                 read_controller(c),
                 read_speed_sensor(c),
-                read_set_coefficients(c),
+                (read_set_coefficients(c), read_shaft(c)),
             )
         });
     CellSpec {
@@ -249,7 +267,43 @@ pub(crate) fn read(root: &Table<'_>) -> CellSpec {
         standstill,
         grid,
         road_load_set,
+        shaft,
     }
+}
+
+/// `[cell.shaft]`: `stiffness`, `damping` (default 0), `powertrain_inertia`.
+fn read_shaft(c: &Table<'_>) -> Option<CellShaft> {
+    let t = c.table("shaft")?;
+    let shaft = CellShaft {
+        stiffness: t.quantity_or(
+            "stiffness",
+            Kind::TorsionalStiffness,
+            Bound::Positive,
+            f64::NAN,
+        ),
+        damping: t.quantity_or(
+            "damping",
+            Kind::TorquePerAngularSpeed,
+            Bound::NonNegative,
+            0.0,
+        ),
+        powertrain_inertia: t.quantity_or(
+            "powertrain_inertia",
+            Kind::Inertia,
+            Bound::Positive,
+            f64::NAN,
+        ),
+    };
+    for (v, key) in [
+        (shaft.stiffness, "stiffness"),
+        (shaft.powertrain_inertia, "powertrain_inertia"),
+    ] {
+        if v.is_nan() {
+            t.problem_here(Problem::Missing(format!("`shaft.{key}`")));
+        }
+    }
+    t.finish();
+    Some(shaft)
 }
 
 /// `[cell.road_load_set]`: `a`, `b`, `c` as forces (any sign: a set

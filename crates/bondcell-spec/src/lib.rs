@@ -46,8 +46,8 @@ mod vehicle;
 use std::path::Path;
 
 pub use cell::{
-    CellLoss, CellMachineSpec, CellSpec, EmulationMode, GridPathSpec, LossPlace, SetCoefficients,
-    SpeedReading, StandstillRule, TorqueReading,
+    CellLoss, CellMachineSpec, CellShaft, CellSpec, EmulationMode, GridPathSpec, LossPlace,
+    SetCoefficients, SpeedReading, StandstillRule, TorqueReading,
 };
 pub use doc::{line_col, Document, Node, Origin};
 pub use error::{Problem, SpecError, SpecErrors};

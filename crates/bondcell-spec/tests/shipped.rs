@@ -234,3 +234,27 @@ fn table_iii_is_read_from_the_rig_file() {
     assert_eq!(r.speed_sensor, RigSpeedSensor::Encoder { counts: 1 << 16 });
     assert_eq!(r.vehicle, "paper_hev");
 }
+
+#[test]
+fn a_compliant_coupling_of_a_cell_file_is_read_in_si() {
+    assert_eq!(paper_cell().shaft, None);
+    let text = format!(
+        "{PAPER_CELL}\n[cell.shaft]\nstiffness = \"1e3 N m/rad\"\ndamping = \"2 N m s/rad\"\npowertrain_inertia = \"0.5 kg m^2\"\n"
+    );
+    let s = load_cell_text("shaft.toml", &text, &[])
+        .unwrap()
+        .spec
+        .shaft
+        .unwrap();
+    assert_eq!(
+        (s.stiffness, s.damping, s.powertrain_inertia),
+        (1e3, 2.0, 0.5)
+    );
+    // Without the powertrain's inertia the shaft torque would be the
+    // powertrain's input (Fig. 9's derivative causality): refused.
+    let bad = format!("{PAPER_CELL}\n[cell.shaft]\nstiffness = \"1e3 N m/rad\"\n");
+    let e = load_cell_text("shaft.toml", &bad, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shaft.powertrain_inertia"), "{e}");
+}
