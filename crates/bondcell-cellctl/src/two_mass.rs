@@ -62,6 +62,19 @@
 //!   point stable, ≥ 66 dB and ≥ 62° at 1 kHz (see
 //!   `bondcell cell stability`).
 //!
+//! The price is accuracy: with recovery 300 the filter puts the speed's
+//! innovation on the input, not on the torque, and the estimate hardly
+//! moves (10 ms after a 638 N·m launch step it reads 3 N·m, after 0.4 s
+//! 110 N·m); the speed PI carries the step, and UDDS on the rigid Table II
+//! cell leaves the road by 4.35 km/h (0.1 s grid) with the exact speed.
+//! Faster filters are accurate and fragile (1 kHz, ±50 % error in `J_p`
+//! and `K`, 297 points; UDDS with a 2¹⁶-count encoder, 0.1 s grid):
+//! ω_o = 400 rad/s with recovery 3: 13 unstable, GM 1.2 dB, 0.08–0.52
+//! km/h; recovery 1: 32 unstable, 0.05–0.25 km/h; ω_o = 800, recovery 0:
+//! 55 unstable, PM 24° even with the model right; ω_o = 150 with recovery
+//! 30 or 10: all stable but PM 33° or 19°. No single linear gain meets
+//! both (`examples/two_mass_margins.rs`, `examples/sensorless_udds.rs`).
+//!
 //! The filter reads the speed alone even when a torque sensor is fitted:
 //! fed the shaft torque it would close again the loop through the shaft
 //! that the powertrain-torque estimate opens (and with both measurements
