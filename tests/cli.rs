@@ -1239,6 +1239,7 @@ fn the_power_split_draws_its_planetary_set_and_writes_its_shafts() {
             "no {column} in {header}"
         );
     }
+}
 
 /// `linearize --bode` against the closed forms of the two channels: the
 /// cell of Fig. 5, `T_pwt → w`, `H = 1/(J·s + R)`; the PI cruise control,
