@@ -83,48 +83,64 @@ impl Indices {
 
 /// The XML text.
 pub fn write(layout: &Layout, h: &Header<'_>) -> String {
-    let vrs = Vrs::new(layout, h.kind);
-    let ix = Indices { vrs };
+    let ix = Indices {
+        vrs: Vrs::new(layout, h.kind),
+    };
+    let mut w = Writer::new();
+    w.open("fmiModelDescription", &root_attributes(layout, h, &ix.vrs));
+    interfaces(&mut w, layout, h);
+    unit_definitions(&mut w, layout, &ix.vrs);
+    log_categories(&mut w);
+    w.empty("DefaultExperiment", &[("startTime", "0.0".into())]);
+    model_variables(&mut w, layout, h, &ix);
+    model_structure(&mut w, layout, &ix);
+    w.close();
+    w.finish()
+}
+
+/// The attributes of `fmiModelDescription`.
+fn root_attributes(layout: &Layout, h: &Header<'_>, vrs: &Vrs) -> Vec<(&'static str, String)> {
+    vec![
+        ("fmiVersion", "2.0".into()),
+        ("modelName", h.model_name.into()),
+        ("guid", h.guid.into()),
+        ("description", h.description.into()),
+        (
+            "generationTool",
+            format!("bondcell-fmu {}", env!("CARGO_PKG_VERSION")),
+        ),
+        (
+            "variableNamingConvention",
+            naming_convention(layout, vrs).into(),
+        ),
+        (
+            "numberOfEventIndicators",
+            layout.switching.len().to_string(),
+        ),
+    ]
+}
+
+/// `structured` when every name follows it (so that tools may show the
+/// variables as a tree), else `flat`.
+fn naming_convention(layout: &Layout, vrs: &Vrs) -> &'static str {
     let mut all_names = layout.names();
     if vrs.substep.is_some() {
         all_names.push(SUBSTEP.into());
     }
-    let convention = if all_names.iter().all(|n| structured(n)) {
+    if all_names.iter().all(|n| structured(n)) {
         "structured"
     } else {
         "flat"
-    };
+    }
+}
 
+/// `ModelExchange` and `CoSimulation`, as `h.kind` has them, each with
+/// the list of the source files.
+fn interfaces(w: &mut Writer, layout: &Layout, h: &Header<'_>) {
     let directional = if layout.jacobian.is_some() {
         "true"
     } else {
         "false"
-    };
-    let mut w = Writer::new();
-    w.open(
-        "fmiModelDescription",
-        &[
-            ("fmiVersion", "2.0".into()),
-            ("modelName", h.model_name.into()),
-            ("guid", h.guid.into()),
-            ("description", h.description.into()),
-            (
-                "generationTool",
-                format!("bondcell-fmu {}", env!("CARGO_PKG_VERSION")),
-            ),
-            ("variableNamingConvention", convention.into()),
-            (
-                "numberOfEventIndicators",
-                layout.switching.len().to_string(),
-            ),
-        ],
-    );
-    let sources = |w: &mut Writer| {
-        w.open("SourceFiles", &[]);
-        for f in h.sources {
-            w.empty("File", &[("name", (*f).into())]);
-        }
-        w.close();
     };
     if h.kind.has_me() {
         w.open(
@@ -137,7 +153,7 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
                 ("providesDirectionalDerivative", directional.into()),
             ],
         );
-        sources(&mut w);
+        source_files(w, h.sources);
         w.close();
     }
     if h.kind.has_cs() {
@@ -153,12 +169,22 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
                 ("providesDirectionalDerivative", directional.into()),
             ],
         );
-        sources(&mut w);
+        source_files(w, h.sources);
         w.close();
     }
+}
 
-    // Units: every unit text the model declares, with its base units
-    // where the text is one of the known forms.
+fn source_files(w: &mut Writer, sources: &[&str]) {
+    w.open("SourceFiles", &[]);
+    for f in sources {
+        w.empty("File", &[("name", (*f).into())]);
+    }
+    w.close();
+}
+
+/// Every unit text the model declares, with its base units where the
+/// text is one of the known forms (a tool can then convert).
+fn unit_definitions(w: &mut Writer, layout: &Layout, vrs: &Vrs) {
     let mut unit_names: BTreeSet<&str> = BTreeSet::new();
     unit_names.extend(layout.params.iter().filter_map(|p| p.var.unit.as_deref()));
     unit_names.extend(layout.inputs.iter().filter_map(|i| i.unit.as_deref()));
@@ -167,29 +193,38 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
     if vrs.substep.is_some() {
         unit_names.insert("s");
     }
-    if !unit_names.is_empty() {
-        w.open("UnitDefinitions", &[]);
-        for u in &unit_names {
-            match units::parse(u) {
-                Some(b) => {
-                    w.open("Unit", &[("name", (*u).into())]);
-                    let mut attrs: Vec<(&str, String)> = units::BASE_NAMES
-                        .iter()
-                        .zip(b.exponents)
-                        .filter(|(_, e)| *e != 0)
-                        .map(|(n, e)| (*n, e.to_string()))
-                        .collect();
-                    if b.factor != 1.0 {
-                        attrs.push(("factor", double(b.factor)));
-                    }
-                    w.empty("BaseUnit", &attrs);
-                    w.close();
-                }
-                None => w.empty("Unit", &[("name", (*u).into())]),
-            }
-        }
-        w.close();
+    if unit_names.is_empty() {
+        return;
     }
+    w.open("UnitDefinitions", &[]);
+    for u in &unit_names {
+        unit(w, u);
+    }
+    w.close();
+}
+
+/// One `Unit`, with its `BaseUnit` when the text can be read.
+fn unit(w: &mut Writer, u: &str) {
+    let Some(b) = units::parse(u) else {
+        w.empty("Unit", &[("name", u.into())]);
+        return;
+    };
+    w.open("Unit", &[("name", u.into())]);
+    let mut attrs: Vec<(&str, String)> = units::BASE_NAMES
+        .iter()
+        .zip(b.exponents)
+        .filter(|(_, e)| *e != 0)
+        .map(|(n, e)| (*n, e.to_string()))
+        .collect();
+    if b.factor != 1.0 {
+        attrs.push(("factor", double(b.factor)));
+    }
+    w.empty("BaseUnit", &attrs);
+    w.close();
+}
+
+/// The categories the runtime logs under (`fmi2SetDebugLogging`).
+fn log_categories(w: &mut Writer) {
     w.open("LogCategories", &[]);
     for (name, what) in [
         (
@@ -209,16 +244,26 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
         );
     }
     w.close();
-    w.empty("DefaultExperiment", &[("startTime", "0.0".into())]);
+}
 
-    w.open("ModelVariables", &[]);
-    let mut vr = 0usize;
-    let mut var = |w: &mut Writer,
-                   name: &str,
-                   description: &str,
-                   attrs: &[(&str, &str)],
-                   real: Vec<(&str, String)>| {
-        w.comment(&format!("index {}", vr + 1));
+/// Writes `ScalarVariable`s of type Real, numbering their value
+/// references in the order they are written (the table at the head of
+/// this module).
+struct Variables<'w> {
+    w: &'w mut Writer,
+    vr: usize,
+}
+
+impl Variables<'_> {
+    fn real(
+        &mut self,
+        name: &str,
+        description: &str,
+        attrs: &[(&str, &str)],
+        real: Vec<(&str, String)>,
+    ) {
+        let vr = self.vr;
+        self.w.comment(&format!("index {}", vr + 1));
         let mut a: Vec<(&str, String)> = vec![
             ("name", name.to_string()),
             ("valueReference", vr.to_string()),
@@ -227,18 +272,39 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
             a.push(("description", description.to_string()));
         }
         a.extend(attrs.iter().map(|(k, v)| (*k, v.to_string())));
-        w.open("ScalarVariable", &a);
-        w.empty("Real", &real);
-        w.close();
-        vr += 1;
-    };
-    let unit = |u: &Option<String>| -> Vec<(&'static str, String)> {
-        u.iter().map(|u| ("unit", u.clone())).collect()
-    };
+        self.w.open("ScalarVariable", &a);
+        self.w.empty("Real", &real);
+        self.w.close();
+        self.vr += 1;
+    }
+}
+
+/// The `unit` attribute, if there is a unit.
+fn unit_attribute(u: &Option<String>) -> Vec<(&'static str, String)> {
+    u.iter().map(|u| ("unit", u.clone())).collect()
+}
+
+/// `ModelVariables`, in value-reference order.
+fn model_variables(w: &mut Writer, layout: &Layout, h: &Header<'_>, ix: &Indices) {
+    w.open("ModelVariables", &[]);
+    let mut v = Variables { w: &mut *w, vr: 0 };
+    parameter_variables(&mut v, layout);
+    if ix.vrs.substep.is_some() {
+        substep_variable(&mut v, h.substep);
+    }
+    input_variables(&mut v, layout);
+    state_variables(&mut v, layout, ix);
+    output_variables(&mut v, layout);
+    debug_assert_eq!(v.vr, ix.vrs.end);
+    w.close();
+}
+
+/// Parameters given by a number have it as their start value; those
+/// given by other parameters are calculated by the FMU.
+fn parameter_variables(v: &mut Variables<'_>, layout: &Layout) {
     for p in &layout.params {
         if p.calculated {
-            var(
-                &mut w,
+            v.real(
                 &p.var.name,
                 &p.var.description,
                 &[
@@ -246,13 +312,12 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
                     ("variability", "tunable"),
                     ("initial", "calculated"),
                 ],
-                unit(&p.var.unit),
+                unit_attribute(&p.var.unit),
             );
         } else {
-            let mut real = unit(&p.var.unit);
+            let mut real = unit_attribute(&p.var.unit);
             real.insert(0, ("start", double(p.value)));
-            var(
-                &mut w,
+            v.real(
                 &p.var.name,
                 &p.var.description,
                 &[
@@ -264,37 +329,43 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
             );
         }
     }
-    if vrs.substep.is_some() {
-        var(
-            &mut w,
-            SUBSTEP,
-            "Co-Simulation: largest internal RK4 step (s); each fmi2DoStep takes equal substeps no longer than this",
-            &[
-                ("causality", "parameter"),
-                ("variability", "tunable"),
-                ("initial", "exact"),
-            ],
-            vec![
-                ("start", double(h.substep)),
-                ("unit", "s".into()),
-                ("min", "0.0".into()),
-            ],
-        );
-    }
+}
+
+fn substep_variable(v: &mut Variables<'_>, substep: f64) {
+    v.real(
+        SUBSTEP,
+        "Co-Simulation: largest internal RK4 step (s); each fmi2DoStep takes equal substeps no longer than this",
+        &[
+            ("causality", "parameter"),
+            ("variability", "tunable"),
+            ("initial", "exact"),
+        ],
+        vec![
+            ("start", double(substep)),
+            ("unit", "s".into()),
+            ("min", "0.0".into()),
+        ],
+    );
+}
+
+fn input_variables(v: &mut Variables<'_>, layout: &Layout) {
     for i in &layout.inputs {
         let mut real = vec![("start", "0.0".to_string())];
-        real.extend(unit(&i.unit));
-        var(
-            &mut w,
+        real.extend(unit_attribute(&i.unit));
+        v.real(
             &i.name,
             &i.description,
             &[("causality", "input"), ("variability", "continuous")],
             real,
         );
     }
+}
+
+/// The states (outputs, so that a master can read them), then their
+/// derivatives, each naming its state.
+fn state_variables(v: &mut Variables<'_>, layout: &Layout, ix: &Indices) {
     for s in &layout.states {
-        var(
-            &mut w,
+        v.real(
             &s.name,
             &s.description,
             &[
@@ -306,8 +377,7 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
         );
     }
     for (k, s) in layout.states.iter().enumerate() {
-        var(
-            &mut w,
+        v.real(
             &derivative_name(&s.name),
             &format!("time derivative of {}", s.name),
             &[
@@ -318,14 +388,18 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
             vec![("derivative", ix.state(k).to_string())],
         );
     }
+}
+
+/// The signals (outputs), the bond variables (locals), then the held
+/// values of the sampled signals (discrete outputs).
+fn output_variables(v: &mut Variables<'_>, layout: &Layout) {
     for (k, o) in layout.outputs.iter().enumerate() {
         let causality = if k < layout.n_signals {
             "output"
         } else {
             "local"
         };
-        var(
-            &mut w,
+        v.real(
             &o.name,
             &o.description,
             &[
@@ -333,12 +407,11 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
                 ("variability", "continuous"),
                 ("initial", "calculated"),
             ],
-            unit(&o.unit),
+            unit_attribute(&o.unit),
         );
     }
     for x in &layout.sampled {
-        var(
-            &mut w,
+        v.real(
             &x.var.name,
             &x.var.description,
             &[
@@ -346,62 +419,80 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
                 ("variability", "discrete"),
                 ("initial", "calculated"),
             ],
-            unit(&x.var.unit),
+            unit_attribute(&x.var.unit),
         );
     }
-    debug_assert_eq!(vr, vrs.end);
-    w.close();
+}
 
-    // Model structure.
+/// `ModelStructure`: outputs, derivatives and initial unknowns with
+/// their dependencies.
+fn model_structure(w: &mut Writer, layout: &Layout, ix: &Indices) {
     w.open("ModelStructure", &[]);
+    outputs(w, layout, ix);
+    derivatives(w, layout, ix);
+    initial_unknowns(w, layout, ix);
+    w.close();
+}
+
+fn outputs(w: &mut Writer, layout: &Layout, ix: &Indices) {
+    let vrs = &ix.vrs;
     let n_out = layout.states.len() + layout.n_signals + layout.sampled.len();
-    if n_out > 0 {
-        w.open("Outputs", &[]);
-        for k in 0..layout.states.len() {
-            w.empty(
-                "Unknown",
-                &[
-                    ("index", ix.state(k).to_string()),
-                    ("dependencies", ix.state(k).to_string()),
-                ],
-            );
-        }
-        for k in 0..layout.n_signals {
-            w.empty(
-                "Unknown",
-                &[
-                    ("index", Indices::of(vrs.out + k).to_string()),
-                    ("dependencies", ix.list(&layout.output_deps[k], false)),
-                ],
-            );
-        }
-        // A held value changes at samples only, from whatever the sample
-        // reads: no dependencies given (it depends on all knowns).
-        for k in 0..layout.sampled.len() {
-            w.empty(
-                "Unknown",
-                &[("index", Indices::of(vrs.held + k).to_string())],
-            );
-        }
-        w.close();
+    if n_out == 0 {
+        return;
     }
-    if !layout.states.is_empty() {
-        w.open("Derivatives", &[]);
-        for k in 0..layout.states.len() {
-            w.empty(
-                "Unknown",
-                &[
-                    ("index", Indices::of(vrs.der + k).to_string()),
-                    ("dependencies", ix.list(&layout.rate_deps[k], false)),
-                ],
-            );
-        }
-        w.close();
+    w.open("Outputs", &[]);
+    for k in 0..layout.states.len() {
+        w.empty(
+            "Unknown",
+            &[
+                ("index", ix.state(k).to_string()),
+                ("dependencies", ix.state(k).to_string()),
+            ],
+        );
     }
-    // Initial unknowns, by ascending index: calculated parameters, the
-    // derivatives, the signals, the held values; they depend on inputs,
-    // states and parameters (all `exact`). What reads a held value depends
-    // on whatever its first sample read: no list (all knowns).
+    for k in 0..layout.n_signals {
+        w.empty(
+            "Unknown",
+            &[
+                ("index", Indices::of(vrs.out + k).to_string()),
+                ("dependencies", ix.list(&layout.output_deps[k], false)),
+            ],
+        );
+    }
+    // A held value changes at samples only, from whatever the sample
+    // reads: no dependencies given (it depends on all knowns).
+    for k in 0..layout.sampled.len() {
+        w.empty(
+            "Unknown",
+            &[("index", Indices::of(vrs.held + k).to_string())],
+        );
+    }
+    w.close();
+}
+
+fn derivatives(w: &mut Writer, layout: &Layout, ix: &Indices) {
+    if layout.states.is_empty() {
+        return;
+    }
+    w.open("Derivatives", &[]);
+    for k in 0..layout.states.len() {
+        w.empty(
+            "Unknown",
+            &[
+                ("index", Indices::of(ix.vrs.der + k).to_string()),
+                ("dependencies", ix.list(&layout.rate_deps[k], false)),
+            ],
+        );
+    }
+    w.close();
+}
+
+/// Initial unknowns, by ascending index: calculated parameters, the
+/// derivatives, the signals, the held values; they depend on inputs,
+/// states and parameters (all `exact`). What reads a held value depends
+/// on whatever its first sample read: no list (all knowns).
+fn initial_unknowns(w: &mut Writer, layout: &Layout, ix: &Indices) {
+    let vrs = &ix.vrs;
     let initial_deps = |d: &Deps| (!d.held).then(|| ix.list(d, true));
     let mut initial: Vec<(usize, Option<String>)> = Vec::new();
     for (c, &(i, _)) in layout.calculated.iter().enumerate() {
@@ -420,20 +511,18 @@ pub fn write(layout: &Layout, h: &Header<'_>) -> String {
         initial.push((Indices::of(vrs.held + k), None));
     }
     initial.sort();
-    if !initial.is_empty() {
-        w.open("InitialUnknowns", &[]);
-        for (index, deps) in initial {
-            let mut attrs = vec![("index", index.to_string())];
-            if let Some(d) = deps {
-                attrs.push(("dependencies", d));
-            }
-            w.empty("Unknown", &attrs);
+    if initial.is_empty() {
+        return;
+    }
+    w.open("InitialUnknowns", &[]);
+    for (index, deps) in initial {
+        let mut attrs = vec![("index", index.to_string())];
+        if let Some(d) = deps {
+            attrs.push(("dependencies", d));
         }
-        w.close();
+        w.empty("Unknown", &attrs);
     }
     w.close();
-    w.close();
-    w.finish()
 }
 
 #[cfg(test)]
