@@ -235,6 +235,32 @@ pub fn model_description(
     let p0 = starts(cfg)?;
     let i0 = ints(cfg);
     let mut w = Writer::new();
+    open_root(&mut w, guid);
+    co_simulation(&mut w, model_identifier);
+    unit_definitions(&mut w);
+    log_categories(&mut w);
+    w.empty(
+        "DefaultExperiment",
+        &[
+            ("startTime", "0.0".into()),
+            ("stepSize", double(cfg.period)),
+        ],
+    );
+    w.open("ModelVariables", &[]);
+    let mut v = Variables {
+        w: &mut w,
+        index: 0,
+    };
+    let (inputs, mut outputs) = real_variables(&mut v, &p0);
+    outputs.push(integer_and_boolean_variables(&mut v, &i0));
+    w.close();
+    model_structure(&mut w, &inputs, &outputs);
+    w.close();
+    Ok(w.finish())
+}
+
+/// Opens `fmiModelDescription`.
+fn open_root(w: &mut Writer, guid: &str) {
     w.open(
         "fmiModelDescription",
         &[
@@ -250,6 +276,10 @@ pub fn model_description(
             ("numberOfEventIndicators", "0".into()),
         ],
     );
+}
+
+/// The one interface: Co-Simulation, the controller being sampled.
+fn co_simulation(w: &mut Writer, model_identifier: &str) {
     w.empty(
         "CoSimulation",
         &[
@@ -262,6 +292,10 @@ pub fn model_description(
             ("providesDirectionalDerivative", "false".into()),
         ],
     );
+}
+
+/// The units of [`REALS`], each once, with their base units.
+fn unit_definitions(w: &mut Writer) {
     let mut units: Vec<&str> = REALS.iter().map(|r| r.1).collect();
     units.sort_unstable();
     units.dedup();
@@ -283,6 +317,9 @@ pub fn model_description(
         }
     }
     w.close();
+}
+
+fn log_categories(w: &mut Writer) {
     w.open("LogCategories", &[]);
     w.empty(
         "Category",
@@ -295,47 +332,58 @@ pub fn model_description(
         ],
     );
     w.close();
-    w.empty(
-        "DefaultExperiment",
-        &[
-            ("startTime", "0.0".into()),
-            ("stepSize", double(cfg.period)),
-        ],
-    );
-    w.open("ModelVariables", &[]);
-    let mut index = 0usize;
-    let mut var = |w: &mut Writer,
-                   vr: usize,
-                   name: &str,
-                   desc: &str,
-                   attrs: &[(&str, &str)],
-                   ty: &str,
-                   typed: Vec<(&str, String)>| {
-        index += 1;
-        w.comment(&format!("index {index}"));
+}
+
+/// Writes `ScalarVariable`s, counting their 1-based model-variable
+/// indices (what `ModelStructure` refers to).
+struct Variables<'w> {
+    w: &'w mut Writer,
+    index: usize,
+}
+
+impl Variables<'_> {
+    /// One variable of type `ty` with the type's attributes `typed`; its
+    /// index.
+    fn add(
+        &mut self,
+        vr: usize,
+        name: &str,
+        desc: &str,
+        attrs: &[(&str, &str)],
+        ty: &str,
+        typed: Vec<(&str, String)>,
+    ) -> usize {
+        self.index += 1;
+        self.w.comment(&format!("index {}", self.index));
         let mut a: Vec<(&str, String)> = vec![
             ("name", name.into()),
             ("valueReference", vr.to_string()),
             ("description", desc.into()),
         ];
         a.extend(attrs.iter().map(|(k, v)| (*k, v.to_string())));
-        w.open("ScalarVariable", &a);
-        w.empty(ty, &typed);
-        w.close();
-        index
-    };
+        self.w.open("ScalarVariable", &a);
+        self.w.empty(ty, &typed);
+        self.w.close();
+        self.index
+    }
+}
+
+/// The Real variables of [`REALS`]: parameters with start values `p0`,
+/// inputs, outputs; the indices of the inputs and of the outputs.
+fn real_variables(v: &mut Variables<'_>, p0: &[f64; 25]) -> (Vec<usize>, Vec<usize>) {
     let mut outputs = Vec::new();
     let mut inputs = Vec::new();
     for (vr, (name, unit, desc)) in REALS.iter().enumerate() {
         let unit = ("unit", unit.to_string());
         if vr < N_PARAMS {
+            // The grade may change during a run (a road profile); the
+            // other parameters configure the controller once.
             let variability = if *name == "road.grade" {
                 "tunable"
             } else {
                 "fixed"
             };
-            var(
-                &mut w,
+            v.add(
                 vr,
                 name,
                 desc,
@@ -348,8 +396,7 @@ pub fn model_description(
                 vec![("start", double(p0[vr])), unit],
             );
         } else if vr < N_PARAMS + 3 {
-            let i = var(
-                &mut w,
+            let i = v.add(
                 vr,
                 name,
                 desc,
@@ -359,8 +406,7 @@ pub fn model_description(
             );
             inputs.push(i);
         } else {
-            let i = var(
-                &mut w,
+            let i = v.add(
                 vr,
                 name,
                 desc,
@@ -375,6 +421,12 @@ pub fn model_description(
             outputs.push(i);
         }
     }
+    (inputs, outputs)
+}
+
+/// The Integer parameters with start values `i0`, the Integer output
+/// `fault` and the Boolean parameter `ideal_drive`; the index of `fault`.
+fn integer_and_boolean_variables(v: &mut Variables<'_>, i0: &[i32; 3]) -> usize {
     let base = REALS.len();
     for (k, (name, desc)) in [
         (
@@ -393,8 +445,7 @@ pub fn model_description(
     .iter()
     .enumerate()
     {
-        var(
-            &mut w,
+        v.add(
             base + k,
             name,
             desc,
@@ -407,8 +458,7 @@ pub fn model_description(
             vec![("start", i0[k].to_string())],
         );
     }
-    let i = var(
-        &mut w,
+    let fault = v.add(
         base + 3,
         "fault",
         "trips (latched: 1 non-finite input, 2 overspeed, 4 torque reading, 8 numeric) and limits of this step (16 torque, 32 power)",
@@ -416,9 +466,7 @@ pub fn model_description(
         "Integer",
         vec![],
     );
-    outputs.push(i);
-    var(
-        &mut w,
+    v.add(
         base + 4,
         "ideal_drive",
         "true: the applied torque is the last command (an ideal drive), the input applied_torque is not read",
@@ -426,7 +474,13 @@ pub fn model_description(
         "Boolean",
         vec![("start", "true".into())],
     );
-    w.close();
+    fault
+}
+
+/// Every output depends on every input (the command at a sample follows
+/// the measurements set there); as initial unknowns they depend on all
+/// knowns.
+fn model_structure(w: &mut Writer, inputs: &[usize], outputs: &[usize]) {
     let deps = inputs
         .iter()
         .map(usize::to_string)
@@ -434,7 +488,7 @@ pub fn model_description(
         .join(" ");
     w.open("ModelStructure", &[]);
     w.open("Outputs", &[]);
-    for o in &outputs {
+    for o in outputs {
         w.empty(
             "Unknown",
             &[("index", o.to_string()), ("dependencies", deps.clone())],
@@ -442,13 +496,11 @@ pub fn model_description(
     }
     w.close();
     w.open("InitialUnknowns", &[]);
-    for o in &outputs {
+    for o in outputs {
         w.empty("Unknown", &[("index", o.to_string())]);
     }
     w.close();
     w.close();
-    w.close();
-    Ok(w.finish())
 }
 
 /// `fmu.c` of a controller FMU: the runtime with the start values.
