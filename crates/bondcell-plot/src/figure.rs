@@ -302,7 +302,9 @@ impl Figure {
         Ok(())
     }
 
-    /// Lay the figure out on a canvas of `width`×`height` px.
+    /// Lay the figure out on a canvas of `width`×`height` px: ranges, then
+    /// the vertical bands, the ticks and the margins they need, the
+    /// legends' places; then draw title, panels, x label and caption.
     pub(crate) fn scene(&self, font: &Font, width: u32, height: u32) -> Result<Scene, PlotError> {
         self.validate()?;
         let (wp, hp) = (width as f32, height as f32);
@@ -319,13 +321,61 @@ impl Figure {
             reason: "too small for the panels and their labels",
         };
 
-        // x range: fixed, or tight around the finite points.
-        let x_range = match self.x_range {
+        let x_range = self.x_range_of_data()?;
+        let mut y_ranges = Vec::with_capacity(self.panels.len());
+        // The data's extent, for automatic ranges.
+        let mut y_data: Vec<Option<(f64, f64)>> = Vec::with_capacity(self.panels.len());
+        for p in &self.panels {
+            let (r, data) = y_range(p, x_range)?;
+            y_ranges.push(r);
+            y_data.push(data);
+        }
+        let bands = self.bands(font, w, h).ok_or_else(too_small)?;
+        let y_ticks = y_ticks(&mut y_ranges, &y_data, bands.plot_h);
+        let (left, y_label_size) = self.left_margin(font, &y_ticks, bands.plot_h);
+        let legends = self.legend_places(font, w, left, &bands, x_range, &y_ranges);
+        let right = self.right_edge(font, &legends, w);
+        let plot_w = right - left;
+        if plot_w < MIN_PLOT {
+            return Err(too_small());
+        }
+        let xt = x_ticks(font, x_range, plot_w);
+
+        self.draw_title(&mut sc, font, w);
+        for (i, p) in self.panels.iter().enumerate() {
+            let rect = Rect {
+                x: left,
+                y: bands.plot_tops[i],
+                w: plot_w,
+                h: bands.plot_h,
+            };
+            let last = i + 1 == self.panels.len();
+            draw_panel(
+                &mut sc,
+                font,
+                p,
+                legends[i],
+                rect,
+                x_range,
+                y_ranges[i],
+                &xt,
+                &y_ticks[i],
+                last,
+                y_label_size,
+            );
+        }
+        self.draw_x_label_and_caption(&mut sc, font, &bands, (left, plot_w), w);
+        Ok(sc)
+    }
+
+    /// The x range: fixed, or tight around the finite points.
+    fn x_range_of_data(&self) -> Result<Range, PlotError> {
+        match self.x_range {
             Some((a, b)) => Range::fixed(a, b).ok_or(PlotError::InvalidRange {
                 axis: "x".into(),
                 min: a,
                 max: b,
-            })?,
+            }),
             None => {
                 let (lo, hi) = finite_points(&self.panels)
                     .map(|(x, _)| x)
@@ -336,69 +386,17 @@ impl Figure {
                     axis: "x".into(),
                     min: lo,
                     max: hi,
-                })?
+                })
             }
-        };
-        // y ranges: fixed, or the points within the x range plus 5 %.
-        let mut y_ranges = Vec::with_capacity(self.panels.len());
-        // The data's extent, for automatic ranges.
-        let mut y_data: Vec<Option<(f64, f64)>> = Vec::with_capacity(self.panels.len());
-        for p in &self.panels {
-            let r = match p.y_range {
-                Some((a, b)) => {
-                    y_data.push(None);
-                    Range::fixed(a, b).ok_or(PlotError::InvalidRange {
-                        axis: p.y_label.clone(),
-                        min: a,
-                        max: b,
-                    })?
-                }
-                None => {
-                    let mut lo = f64::INFINITY;
-                    let mut hi = f64::NEG_INFINITY;
-                    for s in &p.series {
-                        for (x, y) in s.x.iter().zip(&s.y) {
-                            if x.is_finite()
-                                && y.is_finite()
-                                && *x >= x_range.min
-                                && *x <= x_range.max
-                            {
-                                lo = lo.min(*y);
-                                hi = hi.max(*y);
-                            }
-                        }
-                    }
-                    if lo > hi {
-                        // Nothing inside the x range: a neutral range.
-                        (lo, hi) = (0.0, 0.0);
-                    }
-                    let mut r = Range::auto(lo, hi, 0.05).ok_or(PlotError::InvalidRange {
-                        axis: p.y_label.clone(),
-                        min: lo,
-                        max: hi,
-                    })?;
-                    // The margin does not cross zero: data that are never
-                    // negative (to rounding) get no negative axis, nor the
-                    // other way.
-                    let tiny = 1e-9 * (hi - lo);
-                    if lo >= -tiny && r.min < 0.0 && lo < hi {
-                        r.min = 0.0;
-                    }
-                    if hi <= tiny && r.max > 0.0 && lo < hi {
-                        r.max = 0.0;
-                    }
-                    y_data.push(Some((lo, hi)));
-                    r
-                }
-            };
-            y_ranges.push(r);
         }
+    }
 
-        // Vertical bands.
-        let line_h = |size: f32| font.ascent(size) + font.descent(size);
+    /// The vertical bands: title, plots (with their titles), x ticks,
+    /// x label, caption; `None` when the plots would be too short.
+    fn bands(&self, font: &Font, w: f32, h: f32) -> Option<Bands> {
         let mut top = PAD;
         if !self.title.is_empty() {
-            top += line_h(TITLE_SIZE) + 6.0;
+            top += line_height(font, TITLE_SIZE) + 6.0;
         }
         let caption_lines = match &self.caption {
             Some(c) => font.wrap(c, CAPTION_SIZE, w - 2.0 * PAD),
@@ -407,13 +405,13 @@ impl Figure {
         let caption_h = if caption_lines.is_empty() {
             0.0
         } else {
-            8.0 + caption_lines.len() as f32 * line_h(CAPTION_SIZE) * 1.1
+            8.0 + caption_lines.len() as f32 * line_height(font, CAPTION_SIZE) * 1.1
         };
-        let x_ticks_h = TICK_LEN + 3.0 + line_h(TICK_SIZE);
+        let x_ticks_h = TICK_LEN + 3.0 + line_height(font, TICK_SIZE);
         let x_label_h = if self.x_label.is_empty() {
             0.0
         } else {
-            4.0 + line_h(LABEL_SIZE)
+            4.0 + line_height(font, LABEL_SIZE)
         };
         let bottom = h - PAD - caption_h - x_label_h - x_ticks_h;
         let n = self.panels.len() as f32;
@@ -422,7 +420,7 @@ impl Figure {
             .iter()
             .map(|p| {
                 if p.title.is_some() {
-                    line_h(PANEL_TITLE_SIZE) + 2.0
+                    line_height(font, PANEL_TITLE_SIZE) + 2.0
                 } else {
                     0.0
                 }
@@ -430,50 +428,30 @@ impl Figure {
             .sum();
         let plot_h = (bottom - top - titles_h - PANEL_GAP * (n - 1.0)) / n;
         if plot_h < MIN_PLOT {
-            return Err(too_small());
+            return None;
         }
         let mut plot_tops = Vec::with_capacity(self.panels.len());
         let mut y = top;
         for p in &self.panels {
             if p.title.is_some() {
-                y += line_h(PANEL_TITLE_SIZE) + 2.0;
+                y += line_height(font, PANEL_TITLE_SIZE) + 2.0;
             }
             plot_tops.push(y);
             y += plot_h + PANEL_GAP;
         }
+        Some(Bands {
+            plot_tops,
+            plot_h,
+            bottom,
+            x_ticks_h,
+            caption_lines,
+        })
+    }
 
-        // y ticks, then the left margin that their labels need.
-        let y_target = ((plot_h / 36.0).floor() as usize).clamp(2, 10);
-        // An automatic range widens to the ticks beyond its data, so that
-        // every value drawn lies between two labelled ticks.
-        // (A value within 1 % of a step of a tick counts as on it.)
-        let y_ticks: Vec<Ticks> = y_ranges
-            .iter_mut()
-            .zip(&y_data)
-            .map(|(r, data)| {
-                let t = ticks(*r, y_target);
-                let Some((lo, hi)) = *data else {
-                    return t;
-                };
-                // The step, or the next finer 1-2-5 one if it widens the
-                // range less (at most twice the ticks asked for).
-                let widened = |step: f64| {
-                    let below = (lo / step + 0.01).floor() * step;
-                    let above = (hi / step - 0.01).ceil() * step;
-                    (step, r.min.min(below), r.max.max(above))
-                };
-                let finer = nice_step(t.step / 2.5 * (1.0 + 1e-9));
-                let best = [widened(t.step), widened(finer)]
-                    .into_iter()
-                    .filter(|(step, a, b)| (b - a) / step <= 2.0 * y_target as f64 + 1e-9)
-                    .min_by(|x, y| (x.2 - x.1).total_cmp(&(y.2 - y.1)))
-                    .unwrap_or(widened(t.step));
-                if let Some(wide) = Range::fixed(best.1, best.2) {
-                    *r = wide;
-                }
-                ticks_with_step(*r, best.0)
-            })
-            .collect();
+    /// The left edge of the plots, leaving room for the y tick labels and
+    /// the y labels; and the size of the y labels (one for all panels, the
+    /// largest at which every one fits its plot's height).
+    fn left_margin(&self, font: &Font, y_ticks: &[Ticks], plot_h: f32) -> (f32, f32) {
         let tick_w = y_ticks
             .iter()
             .flat_map(|t| t.labels.iter())
@@ -486,21 +464,31 @@ impl Figure {
             .fold(LABEL_SIZE, f32::min);
         let any_y_label = self.panels.iter().any(|p| !p.y_label.is_empty());
         let label_band = if any_y_label {
-            line_h(y_label_size) + 6.0
+            line_height(font, y_label_size) + 6.0
         } else {
             0.0
         };
-        let left = PAD + label_band + tick_w + TICK_LEN + 4.0;
+        (PAD + label_band + tick_w + TICK_LEN + 4.0, y_label_size)
+    }
 
-        // Right margin: room for outside legends, else for half a tick label.
-        // A legend too big for the inside of its plot goes outside, and so
-        // does an automatic one that would hide data in every corner.
+    /// Where each panel's legend goes. A legend too big for the inside of
+    /// its plot goes outside, and so does an automatic one that would hide
+    /// data in every corner (on the title line instead, if it fits there).
+    fn legend_places(
+        &self,
+        font: &Font,
+        w: f32,
+        left: f32,
+        bands: &Bands,
+        x_range: Range,
+        y_ranges: &[Range],
+    ) -> Vec<Legend> {
         let inside_w = w - PAD - 10.0 - left;
-        let legends: Vec<Legend> = self
-            .panels
+        let plot_h = bands.plot_h;
+        self.panels
             .iter()
-            .zip(&plot_tops)
-            .zip(&y_ranges)
+            .zip(&bands.plot_tops)
+            .zip(y_ranges)
             .map(|((p, &top), &yr)| {
                 let (lw, lh) = legend_size(font, p);
                 let inside = !matches!(p.legend, Legend::Outside | Legend::Hidden);
@@ -528,40 +516,27 @@ impl Figure {
                     p.legend
                 }
             })
-            .collect();
+            .collect()
+    }
+
+    /// The right edge of the plots: room for the widest outside legend,
+    /// else for half a tick label.
+    fn right_edge(&self, font: &Font, legends: &[Legend], w: f32) -> f32 {
         let outside_w = self
             .panels
             .iter()
-            .zip(&legends)
+            .zip(legends)
             .filter(|(_, l)| **l == Legend::Outside)
             .map(|(p, _)| legend_size(font, p).0)
             .fold(0.0f32, f32::max);
-        let right = if outside_w > 0.0 {
+        if outside_w > 0.0 {
             w - PAD - outside_w - 10.0
         } else {
             w - PAD - 10.0
-        };
-        let plot_w = right - left;
-        if plot_w < MIN_PLOT {
-            return Err(too_small());
         }
+    }
 
-        // x ticks: about one per 90 px, fewer if their labels would touch.
-        let mut xt = ticks(x_range, ((plot_w / 90.0).floor() as usize).max(2));
-        for _ in 0..20 {
-            let widest = xt
-                .labels
-                .iter()
-                .map(|l| font.width(l, TICK_SIZE))
-                .fold(0.0f32, f32::max);
-            let step_px = (xt.step / x_range.span()) as f32 * plot_w;
-            if step_px >= widest + 14.0 || xt.values.len() <= 2 {
-                break;
-            }
-            xt = ticks_with_step(x_range, next_step(xt.step));
-        }
-
-        // Title.
+    fn draw_title(&self, sc: &mut Scene, font: &Font, w: f32) {
         if !self.title.is_empty() {
             sc.text(
                 Pt::new(w / 2.0, PAD + font.ascent(TITLE_SIZE)),
@@ -571,32 +546,19 @@ impl Figure {
                 TEXT,
             );
         }
+    }
 
-        for (i, p) in self.panels.iter().enumerate() {
-            let rect = Rect {
-                x: left,
-                y: plot_tops[i],
-                w: plot_w,
-                h: plot_h,
-            };
-            let last = i + 1 == self.panels.len();
-            draw_panel(
-                &mut sc,
-                font,
-                p,
-                legends[i],
-                rect,
-                x_range,
-                y_ranges[i],
-                &xt,
-                &y_ticks[i],
-                last,
-                y_label_size,
-            );
-        }
-
-        // x label and caption.
-        let mut yb = bottom + x_ticks_h;
+    /// The x label, centred under the plots (`left`, `plot_w`), then the
+    /// caption's lines.
+    fn draw_x_label_and_caption(
+        &self,
+        sc: &mut Scene,
+        font: &Font,
+        bands: &Bands,
+        (left, plot_w): (f32, f32),
+        w: f32,
+    ) {
+        let mut yb = bands.bottom + bands.x_ticks_h;
         if !self.x_label.is_empty() {
             yb += 4.0 + font.ascent(LABEL_SIZE);
             sc.text(
@@ -608,16 +570,132 @@ impl Figure {
             );
             yb += font.descent(LABEL_SIZE);
         }
-        if !caption_lines.is_empty() {
+        if !bands.caption_lines.is_empty() {
             yb += 8.0;
-            for line in &caption_lines {
+            for line in &bands.caption_lines {
                 yb += font.ascent(CAPTION_SIZE);
                 sc.text(Pt::new(PAD, yb), line, CAPTION_SIZE, Anchor::Start, TEXT);
-                yb += font.descent(CAPTION_SIZE) + 0.1 * line_h(CAPTION_SIZE);
+                yb += font.descent(CAPTION_SIZE) + 0.1 * line_height(font, CAPTION_SIZE);
             }
         }
-        Ok(sc)
     }
+}
+
+/// The figure's vertical layout, in logical px.
+struct Bands {
+    /// Top of each panel's plot.
+    plot_tops: Vec<f32>,
+    /// Height of every plot.
+    plot_h: f32,
+    /// Bottom of the last plot.
+    bottom: f32,
+    /// Room for the x tick labels under it.
+    x_ticks_h: f32,
+    /// The caption, wrapped to the width.
+    caption_lines: Vec<String>,
+}
+
+/// Height of a line of text.
+fn line_height(font: &Font, size: f32) -> f32 {
+    font.ascent(size) + font.descent(size)
+}
+
+/// A panel's y range: fixed, or the points within the x range plus 5 %;
+/// with the data's extent when automatic.
+fn y_range(p: &Panel, x_range: Range) -> Result<(Range, Option<(f64, f64)>), PlotError> {
+    if let Some((a, b)) = p.y_range {
+        let r = Range::fixed(a, b).ok_or(PlotError::InvalidRange {
+            axis: p.y_label.clone(),
+            min: a,
+            max: b,
+        })?;
+        return Ok((r, None));
+    }
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for s in &p.series {
+        for (x, y) in s.x.iter().zip(&s.y) {
+            if x.is_finite() && y.is_finite() && *x >= x_range.min && *x <= x_range.max {
+                lo = lo.min(*y);
+                hi = hi.max(*y);
+            }
+        }
+    }
+    if lo > hi {
+        // Nothing inside the x range: a neutral range.
+        (lo, hi) = (0.0, 0.0);
+    }
+    let mut r = Range::auto(lo, hi, 0.05).ok_or(PlotError::InvalidRange {
+        axis: p.y_label.clone(),
+        min: lo,
+        max: hi,
+    })?;
+    // The margin does not cross zero: data that are never negative (to
+    // rounding) get no negative axis, nor the other way.
+    let tiny = 1e-9 * (hi - lo);
+    if lo >= -tiny && r.min < 0.0 && lo < hi {
+        r.min = 0.0;
+    }
+    if hi <= tiny && r.max > 0.0 && lo < hi {
+        r.max = 0.0;
+    }
+    Ok((r, Some((lo, hi))))
+}
+
+/// The y ticks of each panel, about one per 36 px. An automatic range
+/// (`data` is its extent) widens to the ticks beyond its data, so that
+/// every value drawn lies between two labelled ticks.
+fn y_ticks(ranges: &mut [Range], data: &[Option<(f64, f64)>], plot_h: f32) -> Vec<Ticks> {
+    let y_target = ((plot_h / 36.0).floor() as usize).clamp(2, 10);
+    ranges
+        .iter_mut()
+        .zip(data)
+        .map(|(r, data)| match *data {
+            Some(extent) => widen_to_ticks(r, extent, y_target),
+            None => ticks(*r, y_target),
+        })
+        .collect()
+}
+
+/// Widen `r` to the ticks just beyond the data `lo..hi`, at the step for
+/// `target` ticks or the next finer 1-2-5 one if it widens the range less
+/// (at most twice the ticks asked for). A value within 1 % of a step of a
+/// tick counts as on it.
+fn widen_to_ticks(r: &mut Range, (lo, hi): (f64, f64), target: usize) -> Ticks {
+    let t = ticks(*r, target);
+    let widened = |step: f64| {
+        let below = (lo / step + 0.01).floor() * step;
+        let above = (hi / step - 0.01).ceil() * step;
+        (step, r.min.min(below), r.max.max(above))
+    };
+    let finer = nice_step(t.step / 2.5 * (1.0 + 1e-9));
+    let best = [widened(t.step), widened(finer)]
+        .into_iter()
+        .filter(|(step, a, b)| (b - a) / step <= 2.0 * target as f64 + 1e-9)
+        .min_by(|x, y| (x.2 - x.1).total_cmp(&(y.2 - y.1)))
+        .unwrap_or(widened(t.step));
+    if let Some(wide) = Range::fixed(best.1, best.2) {
+        *r = wide;
+    }
+    ticks_with_step(*r, best.0)
+}
+
+/// x ticks: about one per 90 px, fewer if their labels would touch.
+fn x_ticks(font: &Font, x_range: Range, plot_w: f32) -> Ticks {
+    let mut xt = ticks(x_range, ((plot_w / 90.0).floor() as usize).max(2));
+    for _ in 0..20 {
+        let widest = xt
+            .labels
+            .iter()
+            .map(|l| font.width(l, TICK_SIZE))
+            .fold(0.0f32, f32::max);
+        let step_px = (xt.step / x_range.span()) as f32 * plot_w;
+        if step_px >= widest + 14.0 || xt.values.len() <= 2 {
+            break;
+        }
+        xt = ticks_with_step(x_range, next_step(xt.step));
+    }
+    xt
 }
 
 /// The largest size up to `size` at which `text` fits in `room` px.
