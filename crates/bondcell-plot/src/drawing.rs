@@ -14,7 +14,7 @@ use bondcell_graph::{BondGraph, BondId, ElementId, ElementKind, End, SignalId, S
 
 use crate::error::PlotError;
 use crate::font::Font;
-use crate::layout::{layout, BoxRect, ELEMENT_SIZE, SIGNAL_SIZE};
+use crate::layout::{layout, BoxRect, Geometry, ELEMENT_SIZE, SIGNAL_SIZE};
 use crate::scene::{Anchor, Item, Pt, Scene, Seg, Stroke};
 use crate::style::{Color, Dash};
 use crate::write::write_atomic;
@@ -129,48 +129,108 @@ pub fn draw(graph: &BondGraph, causality: &Causality) -> Drawing {
 fn build(graph: &BondGraph, causality: &Causality, extra: (f32, f32)) -> Drawing {
     let font = Font::embedded();
     let geo = layout(graph, &font, extra);
-    let n = graph.element_count();
+    let highlights = Highlights::of(graph, causality);
+    let mut sc = Scene::new(geo.width, geo.height);
+    let boxes = geo.elements.clone();
+    let strokes: Vec<Option<End>> = graph.bonds().map(|(b, _)| causality.stroke(b)).collect();
+    let bond_ends = bond_ends(graph, &boxes, &strokes);
+    let bond_segments = draw_bonds(&mut sc, graph, causality, &bond_ends, &strokes, &highlights);
+    draw_signals(&mut sc, &font, graph, &geo, &bond_ends);
+    draw_element_labels(&mut sc, &font, graph, causality, &boxes, &highlights);
+    Drawing {
+        body: sc.items,
+        body_w: geo.width,
+        body_h: geo.height,
+        boxes,
+        signal_boxes: geo.signals,
+        bond_ends,
+        marks: bond_segments,
+        notes: highlights.notes,
+        title: None,
+        caption: None,
+        graph: graph.clone(),
+        causality: causality.clone(),
+        col_gaps: geo.col_gaps,
+        row_gaps: geo.row_gaps,
+    }
+}
 
-    // What is highlighted, most serious last so that it wins.
-    let mut el_mark: Vec<Option<Mark>> = vec![None; n];
-    let mut bond_mark: Vec<Option<Mark>> = vec![None; graph.bond_count()];
-    let mark_el = |x: ElementId, m: Mark, marks: &mut Vec<Option<Mark>>| {
-        if let Some(slot) = marks.get_mut(x.index()) {
+/// An element's name in notes and groups: a junction by its symbol and
+/// name, another element by its label; an index not in the graph as
+/// `#i` (a causality of another graph must not panic).
+fn element_label(graph: &BondGraph, x: ElementId) -> String {
+    if x.index() >= graph.element_count() {
+        return format!("#{}", x.index());
+    }
+    let el = graph.element(x);
+    if el.kind.is_junction() {
+        format!("{} ({})", el.kind.symbol(), el.name)
+    } else {
+        el.label()
+    }
+}
+
+fn centre(b: &BoxRect) -> Pt {
+    let (x, y) = b.center();
+    Pt::new(x, y)
+}
+
+/// What causality analysis found, by element and by bond, and the legend
+/// lines that explain it.
+struct Highlights {
+    elements: Vec<Option<Mark>>,
+    bonds: Vec<Option<Mark>>,
+    notes: Vec<Note>,
+}
+
+impl Highlights {
+    /// Loops, then derivative causality, then conflicts: the most serious
+    /// last, so that it wins where they meet.
+    fn of(graph: &BondGraph, causality: &Causality) -> Highlights {
+        let mut h = Highlights {
+            elements: vec![None; graph.element_count()],
+            bonds: vec![None; graph.bond_count()],
+            notes: Vec::new(),
+        };
+        if !causality.algebraic_loops.is_empty() {
+            h.mark_loops(graph, causality);
+        }
+        if !causality.derivative.is_empty() {
+            h.mark_derivative(graph, causality);
+        }
+        if !causality.conflicts.is_empty() {
+            h.mark_conflicts(graph, causality);
+        }
+        h
+    }
+
+    fn element(&mut self, x: ElementId, m: Mark) {
+        if let Some(slot) = self.elements.get_mut(x.index()) {
             *slot = Some(slot.map_or(m, |old| old.max(m)));
         }
-    };
-    let mark_bond = |b: BondId, m: Mark, marks: &mut Vec<Option<Mark>>| {
-        if let Some(slot) = marks.get_mut(b.index()) {
+    }
+
+    fn bond(&mut self, b: BondId, m: Mark) {
+        if let Some(slot) = self.bonds.get_mut(b.index()) {
             *slot = Some(slot.map_or(m, |old| old.max(m)));
         }
-    };
-    let label_of = |x: ElementId| -> String {
-        if x.index() >= n {
-            return format!("#{}", x.index());
-        }
-        let el = graph.element(x);
-        if el.kind.is_junction() {
-            format!("{} ({})", el.kind.symbol(), el.name)
-        } else {
-            el.label()
-        }
-    };
-    let mut notes = Vec::new();
-    if !causality.algebraic_loops.is_empty() {
+    }
+
+    fn mark_loops(&mut self, graph: &BondGraph, causality: &Causality) {
         let mut names = Vec::new();
         for l in &causality.algebraic_loops {
             for &x in l.resistors.iter().chain(&l.elements) {
-                mark_el(x, Mark::Loop, &mut el_mark);
-                let name = label_of(x);
+                self.element(x, Mark::Loop);
+                let name = element_label(graph, x);
                 if !names.contains(&name) {
                     names.push(name);
                 }
             }
             for &b in &l.bonds {
-                mark_bond(b, Mark::Loop, &mut bond_mark);
+                self.bond(b, Mark::Loop);
             }
         }
-        notes.push(Note {
+        self.notes.push(Note {
             mark: Mark::Loop,
             text: format!(
                 "algebraic loop{} (solved simultaneously): {}",
@@ -183,18 +243,20 @@ fn build(graph: &BondGraph, causality: &Causality, extra: (f32, f32)) -> Drawing
             ),
         });
     }
-    if !causality.derivative.is_empty() {
+
+    /// An element in derivative causality, and every bond at it.
+    fn mark_derivative(&mut self, graph: &BondGraph, causality: &Causality) {
         let mut names = Vec::new();
         for d in &causality.derivative {
-            mark_el(d.element, Mark::Derivative, &mut el_mark);
-            if d.element.index() < n {
+            self.element(d.element, Mark::Derivative);
+            if d.element.index() < graph.element_count() {
                 for &b in &graph.element(d.element).bonds {
-                    mark_bond(b, Mark::Derivative, &mut bond_mark);
+                    self.bond(b, Mark::Derivative);
                 }
             }
-            names.push(label_of(d.element));
+            names.push(element_label(graph, d.element));
         }
-        notes.push(Note {
+        self.notes.push(Note {
             mark: Mark::Derivative,
             text: format!(
                 "derivative causality (no state of its own): {}",
@@ -202,54 +264,63 @@ fn build(graph: &BondGraph, causality: &Causality, extra: (f32, f32)) -> Drawing
             ),
         });
     }
-    if !causality.conflicts.is_empty() {
+
+    fn mark_conflicts(&mut self, graph: &BondGraph, causality: &Causality) {
         let mut parts = Vec::new();
         for c in &causality.conflicts {
-            mark_el(c.at, Mark::Conflict, &mut el_mark);
+            self.element(c.at, Mark::Conflict);
             for &b in &c.bonds {
-                mark_bond(b, Mark::Conflict, &mut bond_mark);
+                self.bond(b, Mark::Conflict);
             }
-            parts.push(format!("{} ({})", label_of(c.at), c.rule.id()));
+            parts.push(format!("{} ({})", element_label(graph, c.at), c.rule.id()));
         }
-        notes.push(Note {
+        self.notes.push(Note {
             mark: Mark::Conflict,
             text: format!("causality conflict at {}", parts.join(", ")),
         });
     }
+}
 
-    let mut sc = Scene::new(geo.width, geo.height);
-    let boxes = geo.elements.clone();
-    let center = |b: &BoxRect| {
-        let (x, y) = b.center();
-        Pt::new(x, y)
-    };
-
-    // Power bonds: where each line starts and ends, on the label boxes,
-    // then moved back from the elements where the marks of two bonds at one
-    // element would come too close.
-    let mut bond_ends: Vec<(Pt, Pt)> = graph
+/// Where each power bond's line starts and ends: on the label boxes,
+/// then moved back from the elements where the marks of two bonds at one
+/// element would come too close.
+fn bond_ends(graph: &BondGraph, boxes: &[BoxRect], strokes: &[Option<End>]) -> Vec<(Pt, Pt)> {
+    let mut ends: Vec<(Pt, Pt)> = graph
         .bonds()
         .map(
             |(_, bond)| match (boxes.get(bond.tail.index()), boxes.get(bond.head.index())) {
                 (Some(tb), Some(hb)) => {
-                    let (ct, ch) = (center(tb), center(hb));
+                    let (ct, ch) = (centre(tb), centre(hb));
                     (exit_point(tb, ct, ch), exit_point(hb, ch, ct))
                 }
                 _ => (Pt::default(), Pt::default()),
             },
         )
         .collect();
-    let strokes: Vec<Option<End>> = graph.bonds().map(|(b, _)| causality.stroke(b)).collect();
     let attached: Vec<(usize, usize)> = graph
         .bonds()
         .map(|(_, b)| (b.tail.index(), b.head.index()))
         .collect();
-    clear_ends(&mut bond_ends, &strokes, &attached, n);
+    clear_ends(&mut ends, strokes, &attached, graph.element_count());
+    ends
+}
+
+/// The power bonds, each in a group that says what it connects and
+/// where its effort goes; the segments drawn for each.
+fn draw_bonds(
+    sc: &mut Scene,
+    graph: &BondGraph,
+    causality: &Causality,
+    bond_ends: &[(Pt, Pt)],
+    strokes: &[Option<End>],
+    highlights: &Highlights,
+) -> Vec<Vec<(Pt, Pt)>> {
+    let label_of = |x: ElementId| element_label(graph, x);
     let mut marks = Vec::with_capacity(graph.bond_count());
     for (bid, bond) in graph.bonds() {
         let (a, b) = bond_ends[bid.index()];
         let segs = bond_marks(a, b, strokes[bid.index()]);
-        let mark = bond_mark.get(bid.index()).copied().flatten();
+        let mark = highlights.bonds.get(bid.index()).copied().flatten();
         let color = mark.map_or(INK, Mark::color);
         let width = if mark.is_some() {
             HIGHLIGHT_WIDTH
@@ -290,50 +361,32 @@ fn build(graph: &BondGraph, causality: &Causality, extra: (f32, f32)) -> Drawing
         marks.push(segs);
         sc.end_group();
     }
+    marks
+}
 
-    // Signal bonds: full arrows into the modulated elements.
+/// Signal bonds: full arrows into the modulated elements, around the
+/// other labels.
+fn draw_signals(
+    sc: &mut Scene,
+    font: &Font,
+    graph: &BondGraph,
+    geo: &Geometry,
+    bond_ends: &[(Pt, Pt)],
+) {
+    let boxes = &geo.elements;
     let obstacles: Vec<BoxRect> = boxes
         .iter()
         .copied()
         .chain(geo.signals.iter().flatten().copied())
         .collect();
     for (sid, s) in graph.signals() {
-        let from: Option<(Pt, Option<BoxRect>)> = match s.source {
-            SignalSource::Input
-            | SignalSource::Expr(_)
-            | SignalSource::Integral { .. }
-            | SignalSource::Sampled { .. } => geo
-                .signals
-                .get(sid.index())
-                .copied()
-                .flatten()
-                .map(|b| (center(&b), Some(b))),
-            SignalSource::Effort(b) | SignalSource::Flow(b) => bond_ends
-                .get(b.index())
-                .map(|&(p, q)| (Pt::new((p.x + q.x) / 2.0, (p.y + q.y) / 2.0), None)),
-            SignalSource::State(x) => boxes.get(x.index()).map(|b| (center(b), Some(*b))),
-        };
-        let Some((start, start_box)) = from else {
+        let Some((start, start_box)) = signal_start(sid, &s.source, geo, bond_ends) else {
             continue;
         };
         if !s.targets.iter().any(|t| t.index() < boxes.len()) {
             continue;
         }
-        let what = match s.source {
-            SignalSource::Effort(b) if b.index() < graph.bond_count() => {
-                format!("effort of bond {}", graph.bond(b).name)
-            }
-            SignalSource::Flow(b) if b.index() < graph.bond_count() => {
-                format!("flow of bond {}", graph.bond(b).name)
-            }
-            SignalSource::State(x) if x.index() < n => {
-                format!("state of {}", graph.element(x).name)
-            }
-            SignalSource::Input => "input".to_string(),
-            SignalSource::Integral { .. } => "integral".to_string(),
-            SignalSource::Sampled { .. } => "sampled".to_string(),
-            _ => "expression".to_string(),
-        };
+        let what = signal_words(graph, &s.source);
         sc.group(&format!("signal {} ({what})", s.name));
         if let (Some(b), true) = (start_box, crate::layout::has_label(&s.source)) {
             let cap = font.cap_height(SIGNAL_SIZE);
@@ -359,18 +412,73 @@ fn build(graph: &BondGraph, causality: &Causality, extra: (f32, f32)) -> Drawing
                 .copied()
                 .filter(|o| !skip.contains(o))
                 .collect();
-            signal_arrow(&mut sc, start, start_box, tb, &others);
+            signal_arrow(sc, start, start_box, tb, &others);
         }
         sc.end_group();
     }
+}
 
-    // Element labels.
+/// Where a signal's arrows start, and the box they leave if any: its own
+/// label, the middle of the bond it reads, or the element whose state it
+/// reads.
+fn signal_start(
+    sid: SignalId,
+    source: &SignalSource,
+    geo: &Geometry,
+    bond_ends: &[(Pt, Pt)],
+) -> Option<(Pt, Option<BoxRect>)> {
+    match *source {
+        SignalSource::Input
+        | SignalSource::Expr(_)
+        | SignalSource::Integral { .. }
+        | SignalSource::Sampled { .. } => geo
+            .signals
+            .get(sid.index())
+            .copied()
+            .flatten()
+            .map(|b| (centre(&b), Some(b))),
+        SignalSource::Effort(b) | SignalSource::Flow(b) => bond_ends
+            .get(b.index())
+            .map(|&(p, q)| (Pt::new((p.x + q.x) / 2.0, (p.y + q.y) / 2.0), None)),
+        SignalSource::State(x) => geo.elements.get(x.index()).map(|b| (centre(b), Some(*b))),
+    }
+}
+
+/// What a signal reads, in words, for its group's title.
+fn signal_words(graph: &BondGraph, source: &SignalSource) -> String {
+    match *source {
+        SignalSource::Effort(b) if b.index() < graph.bond_count() => {
+            format!("effort of bond {}", graph.bond(b).name)
+        }
+        SignalSource::Flow(b) if b.index() < graph.bond_count() => {
+            format!("flow of bond {}", graph.bond(b).name)
+        }
+        SignalSource::State(x) if x.index() < graph.element_count() => {
+            format!("state of {}", graph.element(x).name)
+        }
+        SignalSource::Input => "input".to_string(),
+        SignalSource::Integral { .. } => "integral".to_string(),
+        SignalSource::Sampled { .. } => "sampled".to_string(),
+        _ => "expression".to_string(),
+    }
+}
+
+/// The element labels, each in a group that names its kind and storage
+/// causality, highlighted ones in their colour with a frame.
+fn draw_element_labels(
+    sc: &mut Scene,
+    font: &Font,
+    graph: &BondGraph,
+    causality: &Causality,
+    boxes: &[BoxRect],
+    highlights: &Highlights,
+) {
     let cap = font.cap_height(ELEMENT_SIZE);
     for (x, el) in graph.elements() {
         let Some(b) = boxes.get(x.index()) else {
             continue;
         };
-        let mark = el_mark.get(x.index()).copied().flatten();
+        let mark = highlights.elements.get(x.index()).copied().flatten();
         let kind = kind_words(el.kind);
         let storage = match causality.storage_causality(x) {
             Some(bondcell_causality::StorageCausality::Integral) => ", integral causality",
@@ -407,23 +515,6 @@ fn build(graph: &BondGraph, causality: &Causality, extra: (f32, f32)) -> Drawing
             mark.map_or(INK, Mark::color),
         );
         sc.end_group();
-    }
-
-    Drawing {
-        body: sc.items,
-        body_w: geo.width,
-        body_h: geo.height,
-        boxes,
-        signal_boxes: geo.signals,
-        bond_ends,
-        marks,
-        notes,
-        title: None,
-        caption: None,
-        graph: graph.clone(),
-        causality: causality.clone(),
-        col_gaps: geo.col_gaps,
-        row_gaps: geo.row_gaps,
     }
 }
 
