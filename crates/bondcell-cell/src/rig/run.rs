@@ -453,6 +453,8 @@ fn align<T: Copy>(times: &[f64], log: &[T], time_of: impl Fn(&T) -> f64) -> Vec<
         .collect()
 }
 
+/// The rig's run as rows of [`RigRun::COLUMNS`] and its summary, beside
+/// the simple model's run `road`.
 fn assemble(
     config: &RigConfig,
     trace: Trace,
@@ -460,43 +462,191 @@ fn assemble(
     cell: Vec<CellRecord>,
     road: &Trace,
 ) -> Result<RigRun, RigError> {
-    let col = |name: &str| {
-        trace.column(name).ok_or_else(|| RigError::MissingVariable {
-            place: "rig trace",
-            kind: "column",
-            name: name.to_string(),
-        })
-    };
-    let t = trace.time.clone();
-    let n = t.len();
-    let w = col("Jrig.f")?;
-    let t_im: Vec<f64> = col("ted.e")?
-        .iter()
-        .zip(col("teq.e")?)
-        .map(|(a, b)| a + b)
-        .collect();
-    let t_dc = col("tdc.e")?;
-    let (i_a, v_a, v_s, i_sd, i_sq) = (
-        col("La.f")?,
-        col("v_a")?,
-        col("v_s")?,
-        col("vs.f")?,
-        col("Lsq.f")?,
-    );
+    let s = Samples::of(config, &trace, &drive, &cell, road)?;
+    let n = s.t.len();
     let rs = config.scaling.wheel_radius;
-    let kmh = 3.6 * rs;
-    let rpm = 30.0 / std::f64::consts::PI;
-    let drive = align(&t, &drive, |r| r.t);
-    let cell = align(&t, &cell, |r| r.t);
-    let inverse = road_torque_along(config, &t, &w)?;
-    // The simple model's run, at the same output times.
-    let road_col = |name: &str| {
-        road.column(name).ok_or_else(|| RigError::MissingVariable {
-            place: "road trace",
-            kind: "column",
-            name: name.to_string(),
-        })
+    let units = Units {
+        kmh: 3.6 * rs,
+        rpm: 30.0 / std::f64::consts::PI,
     };
+    let starts = transient_starts(&config.cycle);
+    let mut stats = Stats::default();
+    let mut rows = Vec::with_capacity(n);
+    for k in 0..n {
+        let at = s.at(k, config.cycle.speed_at(s.t[k]) / rs, units);
+        stats.add(&s, k, &at, &starts, units);
+        rows.push(s.row(k, &at, units));
+    }
+    let energy = energy(config, &trace)?;
+    let summary = stats.summary(&s.t, units, energy);
+    Ok(RigRun {
+        trace,
+        drive: s.drive.iter().flatten().copied().collect(),
+        cell: s.cell.iter().flatten().copied().collect(),
+        names: RigRun::COLUMNS.iter().map(|s| s.to_string()).collect(),
+        rows,
+        summary,
+        wheel_radius: rs,
+        vehicle_inertia: config.vehicle_inertia(),
+        cycle: String::new(),
+    })
+}
+
+/// Shaft speed to vehicle speed (km/h per rad/s) and to rpm.
+#[derive(Clone, Copy)]
+struct Units {
+    kmh: f64,
+    rpm: f64,
+}
+
+/// A column of a trace, or the error that names it and the trace.
+fn column(trace: &Trace, place: &'static str, name: &str) -> Result<Vec<f64>, RigError> {
+    trace.column(name).ok_or_else(|| RigError::MissingVariable {
+        place,
+        kind: "column",
+        name: name.to_string(),
+    })
+}
+
+/// Everything the rows are made of, at the rig trace's output times.
+struct Samples {
+    t: Vec<f64>,
+    /// Shaft speed (rad/s).
+    w: Vec<f64>,
+    /// Induction machine air-gap torque `ted + teq` (N·m).
+    t_im: Vec<f64>,
+    /// DC machine torque (N·m), armature current and voltage, stator
+    /// voltage, d and q stator currents.
+    t_dc: Vec<f64>,
+    i_a: Vec<f64>,
+    v_a: Vec<f64>,
+    v_s: Vec<f64>,
+    i_sd: Vec<f64>,
+    i_sq: Vec<f64>,
+    /// The logs' entries at or before each time.
+    drive: Vec<Option<DriveRecord>>,
+    cell: Vec<Option<CellRecord>>,
+    /// The torque the scaled road needs along the rig's speed.
+    inverse: Vec<f64>,
+    /// The simple model's air-gap torque and shaft speed (NaN where it
+    /// has no sample at that time).
+    simple: Vec<f64>,
+    simple_w: Vec<f64>,
+}
+
+/// What one sample derives from [`Samples`].
+struct At {
+    /// The cycle's shaft speed (rad/s).
+    w_ref: f64,
+    /// Vehicle speed error (km/h).
+    dv: f64,
+    /// The cell controller's observed powertrain torque and its virtual
+    /// vehicle's speed (NaN without a controller sample).
+    observed: f64,
+    virtual_speed: f64,
+    /// Power of the induction machine and of the DC machine (W).
+    p_im: f64,
+    p_dc: f64,
+}
+
+impl Samples {
+    fn of(
+        config: &RigConfig,
+        trace: &Trace,
+        drive: &[DriveRecord],
+        cell: &[CellRecord],
+        road: &Trace,
+    ) -> Result<Samples, RigError> {
+        let col = |name: &str| column(trace, "rig trace", name);
+        let t = trace.time.clone();
+        let w = col("Jrig.f")?;
+        let t_im: Vec<f64> = col("ted.e")?
+            .iter()
+            .zip(col("teq.e")?)
+            .map(|(a, b)| a + b)
+            .collect();
+        let t_dc = col("tdc.e")?;
+        let (i_a, v_a, v_s, i_sd, i_sq) = (
+            col("La.f")?,
+            col("v_a")?,
+            col("v_s")?,
+            col("vs.f")?,
+            col("Lsq.f")?,
+        );
+        let drive = align(&t, drive, |r| r.t);
+        let cell = align(&t, cell, |r| r.t);
+        let inverse = road_torque_along(config, &t, &w)?;
+        let (simple, simple_w) = simple_model_at(road, &t)?;
+        Ok(Samples {
+            t,
+            w,
+            t_im,
+            t_dc,
+            i_a,
+            v_a,
+            v_s,
+            i_sd,
+            i_sq,
+            drive,
+            cell,
+            inverse,
+            simple,
+            simple_w,
+        })
+    }
+
+    fn at(&self, k: usize, w_ref: f64, units: Units) -> At {
+        let c = self.cell[k];
+        At {
+            w_ref,
+            dv: (self.w[k] - w_ref) * units.kmh,
+            observed: c.map_or(f64::NAN, |c| c.command.powertrain_torque),
+            virtual_speed: c.map_or(f64::NAN, |c| c.command.virtual_speed),
+            p_im: self.t_im[k] * self.w[k],
+            p_dc: -self.t_dc[k] * self.w[k],
+        }
+    }
+
+    /// The values of [`RigRun::COLUMNS`] at sample `k`.
+    fn row(&self, k: usize, at: &At, units: Units) -> Vec<f64> {
+        let (kmh, rpm) = (units.kmh, units.rpm);
+        let (d, c) = (self.drive[k], self.cell[k]);
+        vec![
+            self.t[k],
+            at.w_ref * kmh,
+            self.w[k] * kmh,
+            at.dv,
+            at.w_ref * rpm,
+            self.w[k] * rpm,
+            self.t_im[k],
+            at.observed,
+            self.simple[k],
+            -self.t_dc[k],
+            c.map_or(f64::NAN, |c| c.command.torque),
+            d.map_or(f64::NAN, |d| d.torque),
+            self.i_a[k],
+            self.v_a[k],
+            self.v_s[k],
+            d.map_or(f64::NAN, |d| d.frequency / (2.0 * std::f64::consts::PI)),
+            d.map_or(f64::NAN, |d| d.slip),
+            self.inverse[k],
+            self.simple_w[k] * kmh,
+            at.p_im,
+            at.p_dc,
+            self.v_s[k] * self.i_sd[k],
+            self.v_a[k] * self.i_a[k],
+            at.virtual_speed * kmh,
+            d.map_or(f64::NAN, |d| if d.limited { 1.0 } else { 0.0 }),
+            self.i_sd[k].hypot(self.i_sq[k]),
+            self.w[k],
+        ]
+    }
+}
+
+/// The simple model's air-gap torque and shaft speed at the times `t`
+/// (NaN where `road` has no sample within 1 ns).
+fn simple_model_at(road: &Trace, t: &[f64]) -> Result<(Vec<f64>, Vec<f64>), RigError> {
+    let road_col = |name: &str| column(road, "road trace", name);
     let road_rows: Vec<Option<usize>> = {
         let mut j = 0;
         t.iter()
@@ -521,138 +671,129 @@ fn assemble(
         .iter()
         .map(|r| r.map_or(f64::NAN, |j| road_w[j]))
         .collect();
-    let starts = transient_starts(&config.cycle);
-    let mut next_start = 0;
+    Ok((simple, simple_w))
+}
 
-    let mut rows = Vec::with_capacity(n);
-    let (mut sum_d, mut sum_t, mut n_t, mut sum_s, mut sum_a, mut sum_o, mut sum_simple) =
-        (0.0, 0.0, 0usize, 0.0, 0.0, 0.0, 0.0);
-    let (mut max_d, mut max_d_t, mut sum_i, mut n_i) = (0.0f64, 0.0, 0.0, 0usize);
-    let (mut max_v, mut sum_v, mut max_p_im, mut max_p_dc, mut limited, mut max_emul) =
-        (0.0f64, 0.0, 0.0f64, 0.0f64, 0usize, 0.0f64);
-    let mut counted = 0usize;
-    for k in 0..n {
-        let w_ref = config.cycle.speed_at(t[k]) / rs;
-        let d = drive[k];
-        let c = cell[k];
-        let observed = c.map_or(f64::NAN, |c| c.command.powertrain_torque);
-        let virtual_speed = c.map_or(f64::NAN, |c| c.command.virtual_speed);
-        let p_im = t_im[k] * w[k];
-        let p_dc = -t_dc[k] * w[k];
-        max_p_im = max_p_im.max(p_im.abs());
-        max_p_dc = max_p_dc.max(p_dc.abs());
-        let dv = (w[k] - w_ref) * kmh;
-        max_v = max_v.max(dv.abs());
-        sum_v += dv * dv;
-        if c.is_some() {
-            max_emul = max_emul.max(((w[k] - virtual_speed) * kmh).abs());
+/// Sums and extremes over the samples, for [`RigSummary`].
+#[derive(Default)]
+struct Stats {
+    /// Samples where the observed and the simple model's torque are both
+    /// known, and over them the squares of: their difference (all, in
+    /// transients, steady), the simple torque, simple − air gap,
+    /// observed − air gap.
+    counted: usize,
+    diff_sq: f64,
+    transient_sq: f64,
+    n_transient: usize,
+    steady_sq: f64,
+    simple_sq: f64,
+    airgap_sq: f64,
+    observer_sq: f64,
+    /// Largest |difference| and when.
+    max_diff: f64,
+    max_diff_t: f64,
+    /// Observed − inverse road torque, squared, where both are known.
+    inverse_sq: f64,
+    n_inverse: usize,
+    /// Speed error: largest and sum of squares (km/h).
+    max_speed_error: f64,
+    speed_error_sq: f64,
+    max_p_im: f64,
+    max_p_dc: f64,
+    /// Drive samples with a limit active.
+    limited: usize,
+    max_emulation_error: f64,
+    /// The first transient that may still contain the current sample.
+    next_start: usize,
+}
+
+impl Stats {
+    fn add(&mut self, s: &Samples, k: usize, at: &At, starts: &[f64], units: Units) {
+        let (observed, simple, t) = (at.observed, s.simple[k], s.t[k]);
+        self.max_p_im = self.max_p_im.max(at.p_im.abs());
+        self.max_p_dc = self.max_p_dc.max(at.p_dc.abs());
+        self.max_speed_error = self.max_speed_error.max(at.dv.abs());
+        self.speed_error_sq += at.dv * at.dv;
+        if s.cell[k].is_some() {
+            self.max_emulation_error = self
+                .max_emulation_error
+                .max(((s.w[k] - at.virtual_speed) * units.kmh).abs());
         }
-        if d.is_some_and(|d| d.limited) {
-            limited += 1;
+        if s.drive[k].is_some_and(|d| d.limited) {
+            self.limited += 1;
         }
-        if observed.is_finite() && inverse[k].is_finite() {
-            sum_i += (observed - inverse[k]).powi(2);
-            n_i += 1;
+        if observed.is_finite() && s.inverse[k].is_finite() {
+            self.inverse_sq += (observed - s.inverse[k]).powi(2);
+            self.n_inverse += 1;
         }
-        if observed.is_finite() && simple[k].is_finite() {
-            let diff = simple[k] - observed;
-            counted += 1;
-            sum_d += diff * diff;
-            sum_simple += simple[k] * simple[k];
-            sum_a += (simple[k] - t_im[k]).powi(2);
-            sum_o += (observed - t_im[k]).powi(2);
-            if diff.abs() > max_d {
-                max_d = diff.abs();
-                max_d_t = t[k];
-            }
-            while next_start < starts.len() && starts[next_start] + TRANSIENT_WINDOW <= t[k] {
-                next_start += 1;
-            }
-            if starts.get(next_start).is_some_and(|&s| s <= t[k] + 1e-9) {
-                sum_t += diff * diff;
-                n_t += 1;
-            } else {
-                sum_s += diff * diff;
-            }
+        if observed.is_finite() && simple.is_finite() {
+            self.torque_difference(t, simple - observed, starts);
+            self.simple_sq += simple * simple;
+            self.airgap_sq += (simple - s.t_im[k]).powi(2);
+            self.observer_sq += (observed - s.t_im[k]).powi(2);
         }
-        rows.push(vec![
-            t[k],
-            w_ref * kmh,
-            w[k] * kmh,
-            dv,
-            w_ref * rpm,
-            w[k] * rpm,
-            t_im[k],
-            observed,
-            simple[k],
-            -t_dc[k],
-            c.map_or(f64::NAN, |c| c.command.torque),
-            d.map_or(f64::NAN, |d| d.torque),
-            i_a[k],
-            v_a[k],
-            v_s[k],
-            d.map_or(f64::NAN, |d| d.frequency / (2.0 * std::f64::consts::PI)),
-            d.map_or(f64::NAN, |d| d.slip),
-            inverse[k],
-            simple_w[k] * kmh,
-            p_im,
-            p_dc,
-            v_s[k] * i_sd[k],
-            v_a[k] * i_a[k],
-            virtual_speed * kmh,
-            d.map_or(f64::NAN, |d| if d.limited { 1.0 } else { 0.0 }),
-            i_sd[k].hypot(i_sq[k]),
-            w[k],
-        ]);
     }
-    let rms = |s: f64, m: usize| {
-        if m > 0 {
-            (s / m as f64).sqrt()
-        } else {
-            f64::NAN
+
+    /// The simple model's torque minus the observed one at `t`, counted
+    /// as a transient within [`TRANSIENT_WINDOW`] after one of `starts`.
+    fn torque_difference(&mut self, t: f64, diff: f64, starts: &[f64]) {
+        self.counted += 1;
+        self.diff_sq += diff * diff;
+        if diff.abs() > self.max_diff {
+            self.max_diff = diff.abs();
+            self.max_diff_t = t;
         }
-    };
-    let energy = energy(config, &trace)?;
-    let summary = RigSummary {
-        duration_s: t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0),
-        rms_torque_difference_nm: rms(sum_d, counted),
-        max_torque_difference_nm: max_d,
-        max_torque_difference_t: max_d_t,
-        rms_difference_transient_nm: rms(sum_t, n_t),
-        rms_difference_steady_nm: rms(sum_s, counted - n_t),
-        transient_share: if counted > 0 {
-            n_t as f64 / counted as f64
+        while self.next_start < starts.len() && starts[self.next_start] + TRANSIENT_WINDOW <= t {
+            self.next_start += 1;
+        }
+        if starts.get(self.next_start).is_some_and(|&s| s <= t + 1e-9) {
+            self.transient_sq += diff * diff;
+            self.n_transient += 1;
         } else {
-            0.0
-        },
-        rms_airgap_difference_nm: rms(sum_a, counted),
-        rms_observer_error_nm: rms(sum_o, counted),
-        rms_simple_torque_nm: rms(sum_simple, counted),
-        rms_inverse_difference_nm: rms(sum_i, n_i),
-        max_speed_error_kmh: max_v,
-        rms_speed_error_kmh: rms(sum_v, n),
-        max_speed_error_rpm: max_v / kmh * rpm,
-        max_im_power_w: max_p_im,
-        max_dc_power_w: max_p_dc,
-        drive_limited_share: if n > 0 {
-            limited as f64 / n as f64
-        } else {
-            0.0
-        },
-        max_emulation_error_kmh: max_emul,
-        energy,
-    };
-    Ok(RigRun {
-        trace,
-        drive: drive.iter().flatten().copied().collect(),
-        cell: cell.iter().flatten().copied().collect(),
-        names: RigRun::COLUMNS.iter().map(|s| s.to_string()).collect(),
-        rows,
-        summary,
-        wheel_radius: rs,
-        vehicle_inertia: config.vehicle_inertia(),
-        cycle: String::new(),
-    })
+            self.steady_sq += diff * diff;
+        }
+    }
+
+    fn summary(&self, t: &[f64], units: Units, energy: RigEnergy) -> RigSummary {
+        let n = t.len();
+        let counted = self.counted;
+        let rms = |s: f64, m: usize| {
+            if m > 0 {
+                (s / m as f64).sqrt()
+            } else {
+                f64::NAN
+            }
+        };
+        RigSummary {
+            duration_s: t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0),
+            rms_torque_difference_nm: rms(self.diff_sq, counted),
+            max_torque_difference_nm: self.max_diff,
+            max_torque_difference_t: self.max_diff_t,
+            rms_difference_transient_nm: rms(self.transient_sq, self.n_transient),
+            rms_difference_steady_nm: rms(self.steady_sq, counted - self.n_transient),
+            transient_share: if counted > 0 {
+                self.n_transient as f64 / counted as f64
+            } else {
+                0.0
+            },
+            rms_airgap_difference_nm: rms(self.airgap_sq, counted),
+            rms_observer_error_nm: rms(self.observer_sq, counted),
+            rms_simple_torque_nm: rms(self.simple_sq, counted),
+            rms_inverse_difference_nm: rms(self.inverse_sq, self.n_inverse),
+            max_speed_error_kmh: self.max_speed_error,
+            rms_speed_error_kmh: rms(self.speed_error_sq, n),
+            max_speed_error_rpm: self.max_speed_error / units.kmh * units.rpm,
+            max_im_power_w: self.max_p_im,
+            max_dc_power_w: self.max_p_dc,
+            drive_limited_share: if n > 0 {
+                self.limited as f64 / n as f64
+            } else {
+                0.0
+            },
+            max_emulation_error_kmh: self.max_emulation_error,
+            energy,
+        }
+    }
 }
 
 /// The scaled road of Fig. 3 (the bond graph of [`road_for_law`],
