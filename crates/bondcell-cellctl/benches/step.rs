@@ -52,7 +52,7 @@ fn bench(cfg: Config, speed: f64) -> f64 {
 
 fn main() {
     let base = Config::table_ii();
-    let vv = Mode::virtual_vehicle(0.252, 1e-3);
+    let vv = Mode::virtual_vehicle(bondcell_cellctl::paper::TABLE_II_INERTIA, 1e-3);
     let obs = TorqueSource::Observer { tau: 5e-3 };
     let cases = [
         ("Sensor,   InverseDynamics", base),
@@ -64,8 +64,13 @@ fn main() {
         ),
         (
             "Observer, TwoMass (4 st.)",
-            base.with_source(obs)
-                .with_mode(Mode::two_mass(0.252, 1e-3, 0.5, 1e4, 1.0)),
+            base.with_source(obs).with_mode(Mode::two_mass(
+                bondcell_cellctl::paper::TABLE_II_INERTIA,
+                1e-3,
+                0.5,
+                1e4,
+                1.0,
+            )),
         ),
     ];
     println!("CellController::step, best of 5 × {STEPS} steps (ns/step)");

@@ -47,9 +47,15 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn step_never_allocates() {
     let base = Config::table_ii();
-    let vv = Mode::virtual_vehicle(0.252, 1e-3);
+    let vv = Mode::virtual_vehicle(bondcell_cellctl::paper::TABLE_II_INERTIA, 1e-3);
     let obs = TorqueSource::Observer { tau: 5e-3 };
-    let tm = Mode::two_mass(0.252, 1e-3, 0.5, 1e4, 1.0);
+    let tm = Mode::two_mass(
+        bondcell_cellctl::paper::TABLE_II_INERTIA,
+        1e-3,
+        0.5,
+        1e4,
+        1.0,
+    );
     let configs = [
         base,
         base.with_mode(vv),

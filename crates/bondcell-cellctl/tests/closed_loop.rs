@@ -9,8 +9,9 @@
 
 mod common;
 
+use bondcell_cellctl::paper::TABLE_I_MASS;
 use bondcell_cellctl::{CellMachine, Config, Mode, TorqueSource};
-use common::{worst_settling, Car, Law, Outcome, Profile, Rig, Speed};
+use common::{worst_settling, Car, Law, Outcome, Profile, Rig, Speed, J_CELL, R_CELL};
 
 const DT: f64 = 1e-3;
 const N: usize = 20;
@@ -109,12 +110,12 @@ fn cases() -> Vec<Case> {
         Case {
             name: "2 kg, J_veh < J_cell",
             car: toy(2.0),
-            scale: 2.0 / 1300.0,
+            scale: 2.0 / TABLE_I_MASS,
         },
         Case {
             name: "0.25 kg, rho = 9.8",
             car: toy(0.25),
-            scale: 0.25 / 1300.0,
+            scale: 0.25 / TABLE_I_MASS,
         },
         Case {
             name: "negative drag",
@@ -157,7 +158,7 @@ fn rig<'a>(car: &Car, p: &'a Profile, law: Law, mode: Mode, dt: f64, j_true: f64
     Rig {
         cfg: config(car, mode, dt),
         j: j_true,
-        r: 1.2,
+        r: R_CELL,
         car: *car,
         profile: p,
         substeps: N,
@@ -170,17 +171,17 @@ fn rig<'a>(car: &Car, p: &'a Profile, law: Law, mode: Mode, dt: f64, j_true: f64
 }
 
 fn run(car: &Car, p: &Profile, law: Law, mode: Mode, dt: f64) -> Outcome {
-    rig(car, p, law, mode, dt, 0.252).run()
+    rig(car, p, law, mode, dt, J_CELL).run()
 }
 
 fn rho(car: &Car) -> f64 {
-    0.252 / (car.m * car.rw * car.rw)
+    J_CELL / (car.m * car.rw * car.rw)
 }
 
 /// The speed kick (km/h) of the largest jump missed for `unseen` seconds:
 /// `|1 − ρ|·|Δe|·(1 − f)·dt/J_cell`, as a vehicle speed.
 fn kick_kmh(car: &Car, p: &Profile, unseen: f64) -> f64 {
-    (1.0 - rho(car)).abs() * p.largest_jump() * unseen / 0.252 * car.rw * KMH
+    (1.0 - rho(car)).abs() * p.largest_jump() * unseen / J_CELL * car.rw * KMH
 }
 
 #[test]
@@ -190,7 +191,7 @@ fn synchronised_steps_are_emulated_to_better_than_0_01_kmh() {
         "{:22} {:>6} {:>8} | {:>17} | {:>17} | {:>17}",
         "case", "rho", "top km/h", "eq. 5 at t_k", "InverseDynamics", "VirtualVehicle"
     );
-    let vv = Mode::virtual_vehicle(0.252, DT);
+    let vv = Mode::virtual_vehicle(J_CELL, DT);
     for case in cases() {
         let p = staircase(DT, N).scaled(case.scale);
         let lit = run(&case.car, &p, Law::LiteralEq5, Mode::InverseDynamics, DT);
@@ -220,7 +221,7 @@ fn synchronised_steps_are_emulated_to_better_than_0_01_kmh() {
     let t1 = Car::table_i();
     let p = staircase(DT, N);
     let lit = run(&t1, &p, Law::LiteralEq5, Mode::InverseDynamics, DT);
-    let share = 1.2 * DT / (2.0 * 0.252);
+    let share = R_CELL * DT / (2.0 * J_CELL);
     assert!(
         lit.max_kmh > 0.6 * share * lit.top_kmh && lit.max_kmh < 1.2 * share * lit.top_kmh,
         "literal eq. 5: {} km/h vs {share} of {} km/h",
@@ -237,7 +238,7 @@ fn a_step_between_samples_kicks_and_only_the_virtual_vehicle_pulls_back() {
         "{:22} {:>7} | {:>26} | {:>35}",
         "case", "kick", "InverseDynamics max fin rms", "VirtualVehicle max fin rms >0.01"
     );
-    let vv = Mode::virtual_vehicle(0.252, DT);
+    let vv = Mode::virtual_vehicle(J_CELL, DT);
     for case in cases() {
         let p = mixed(DT, N, 0.35e-3).scaled(case.scale);
         let kick = kick_kmh(&case.car, &p, unseen);
@@ -287,7 +288,7 @@ fn the_kick_scales_with_the_period_and_ramps_need_the_speed_loop() {
     eprintln!("Table I, sensor: max | final km/h against the sample period");
     let mut kick_vv = Vec::new();
     for dt in [1e-3, 5e-4, 2e-4, 1e-4] {
-        let vv = Mode::virtual_vehicle(0.252, dt);
+        let vv = Mode::virtual_vehicle(J_CELL, dt);
         let m = mixed(dt, N, 0.35 * dt);
         let r = ramps(dt, N);
         let id_m = run(&car, &m, Law::Controller, Mode::InverseDynamics, dt);
@@ -314,13 +315,13 @@ fn the_kick_scales_with_the_period_and_ramps_need_the_speed_loop() {
             unreachable!()
         };
         let transient = (1.0 - rho(&car)) * 2400.0 * dt / (2.0 * kp) * car.rw * KMH;
-        let hold = 700.0 * dt / (2.0 * 133.12) * car.rw * KMH;
+        let hold = 700.0 * dt / (2.0 * car.shaft_inertia()) * car.rw * KMH;
         assert!(
             vv_r.max_kmh < 1.2 * (transient + hold),
             "{} vs {transient} + {hold}",
             vv_r.max_kmh
         );
-        let missed = (1.0 - rho(&car)) * 1200.0 * dt / (2.0 * 0.252) * car.rw * KMH;
+        let missed = (1.0 - rho(&car)) * 1200.0 * dt / (2.0 * J_CELL) * car.rw * KMH;
         assert!(id_r.max_kmh > 0.5 * missed, "{} vs {missed}", id_r.max_kmh);
     }
     // the kick is proportional to the period
@@ -334,12 +335,12 @@ fn a_cell_inertia_two_percent_off_spoils_inverse_dynamics_not_the_virtual_vehicl
     // loop does not care. (Also the check that these tests can fail.)
     let car = Car::table_i();
     let p = staircase(DT, N);
-    let vv = Mode::virtual_vehicle(0.252, DT);
-    for j_true in [0.252 * 0.98, 0.252 * 1.02] {
+    let vv = Mode::virtual_vehicle(J_CELL, DT);
+    for j_true in [J_CELL * 0.98, J_CELL * 1.02] {
         let id = rig(&car, &p, Law::Controller, Mode::InverseDynamics, DT, j_true).run();
         let v = rig(&car, &p, Law::Controller, vv, DT, j_true).run();
         eprintln!(
-            "J_cell {:.4} (model 0.252): ID max {:.4} km/h, VV max {:.5} km/h",
+            "J_cell {:.4} (model {J_CELL}): ID max {:.4} km/h, VV max {:.5} km/h",
             j_true, id.max_kmh, v.max_kmh
         );
         assert!(id.max_kmh > 0.3, "{}", id.max_kmh);
@@ -351,7 +352,7 @@ fn a_cell_inertia_two_percent_off_spoils_inverse_dynamics_not_the_virtual_vehicl
 fn torque_settles_within_100_ms_after_a_step_40_cfr_1066_245() {
     let car = Car::table_i();
     let p = mixed(DT, N, 0.35e-3);
-    let vv = Mode::virtual_vehicle(0.252, DT);
+    let vv = Mode::virtual_vehicle(J_CELL, DT);
     let window = 300;
     let mut report = Vec::new();
     for (name, source, mode) in [
@@ -378,7 +379,7 @@ fn torque_settles_within_100_ms_after_a_step_40_cfr_1066_245() {
             Mode::InverseDynamics,
         ),
     ] {
-        let mut r = rig(&car, &p, Law::Controller, mode, DT, 0.252);
+        let mut r = rig(&car, &p, Law::Controller, mode, DT, J_CELL);
         r.cfg.source = source;
         let o = r.run();
         let settle = worst_settling(&o, &r.cfg, window);

@@ -8,13 +8,13 @@ use bondcell_cellctl::{
     CellController, CellMachine, Command, Config, ConfigError, Fault, Loss, Measurement, Mode,
     RoadTarget, TorqueSource, TORQUE_READING_FACTOR,
 };
-use common::Lcg;
+use common::{Lcg, J_CELL, R_CELL};
 
 const BAD: [f64; 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
 
 fn all_configs() -> Vec<Config> {
     let base = Config::table_ii();
-    let vv = Mode::virtual_vehicle(0.252, 1e-3);
+    let vv = Mode::virtual_vehicle(J_CELL, 1e-3);
     let obs = TorqueSource::Observer { tau: 5e-3 };
     vec![
         base,
@@ -351,7 +351,7 @@ fn invalid_configurations_are_refused_by_name() {
         with(s, vv(-1.0, 0.0), 1e-3),
         Some(Negative { name: "mode.kp" })
     );
-    assert!(with(s, Mode::virtual_vehicle(0.252, 1e-3), 1e-3).is_none());
+    assert!(with(s, Mode::virtual_vehicle(J_CELL, 1e-3), 1e-3).is_none());
     // the error prints its path
     let msg = format!("{}", NotPositive { name: "road.mass" });
     assert!(msg.contains("road.mass"), "{msg}");
@@ -455,7 +455,7 @@ fn cruise(ctl: &mut CellController, k: usize, sensor_torque: f64) -> Command {
 
 fn modes_and_sources() -> Vec<Config> {
     let base = Config::table_ii();
-    let tm = Mode::two_mass(0.252, 1e-3, 0.5, 1e4, 1.0);
+    let tm = Mode::two_mass(J_CELL, 1e-3, 0.5, 1e4, 1.0);
     let mut v = all_configs();
     v.push(base.with_mode(tm));
     v.push(
@@ -501,7 +501,7 @@ fn a_speed_change_the_torques_explain_is_no_dropout() {
     let before = cruise(&mut ctl, 100, 200.0);
     let dt = cfg.period;
     let j = cfg.cell.inertia;
-    let loss = 1.2 * 30.0;
+    let loss = R_CELL * 30.0;
     let explained = dt * (200.0 - before.torque - loss) / j;
     let slack = dt * 0.2 * cfg.cell.max_torque / j;
     let ok = ctl.step(&Measurement {

@@ -12,7 +12,9 @@
 mod common;
 
 use bondcell_cellctl::{CellMachine, Config, Mode, SpeedSignal, TorqueSource};
-use common::{ripple, run_with_driver, Car, Driver, Law, Outcome, Profile, Rig, Speed};
+use common::{
+    ripple, run_with_driver, Car, Driver, Law, Outcome, Profile, Rig, Speed, J_CELL, R_CELL,
+};
 
 const DT: f64 = 1e-3;
 const N: usize = 20;
@@ -58,8 +60,8 @@ fn run(
 ) -> Outcome {
     Rig {
         cfg: config(source, mode),
-        j: 0.252,
-        r: 1.2,
+        j: J_CELL,
+        r: R_CELL,
         car: Car::table_i(),
         profile: p,
         substeps: N,
@@ -73,7 +75,7 @@ fn run(
 }
 
 fn vv() -> Mode {
-    Mode::virtual_vehicle(0.252, DT)
+    Mode::virtual_vehicle(J_CELL, DT)
 }
 
 #[test]
@@ -110,7 +112,8 @@ fn the_observer_lag_stays_in_inverse_dynamics_and_is_pulled_back_by_the_virtual_
             v.rms_kmh,
             v.final_kmh
         );
-        let lag = (1.0 - 0.252 / 133.12) * 900.0 * tau / 0.252 * 0.32 * 3.6;
+        let car = Car::table_i();
+        let lag = (1.0 - J_CELL / car.shaft_inertia()) * 900.0 * tau / J_CELL * car.rw * 3.6;
         assert!(id.max_kmh > 0.8 * lag, "τ {tau}: {} vs {lag}", id.max_kmh);
         assert!(id.max_kmh > last_id, "grows with τ");
         last_id = id.max_kmh;
@@ -261,10 +264,10 @@ fn inside_a_drivers_speed_loop_the_observer_destabilises_inverse_dynamics() {
         noise: 0.0,
     };
     let fast_vv = |alpha: f64| {
-        let kp = alpha * 0.252 / DT;
+        let kp = alpha * J_CELL / DT;
         Mode::VirtualVehicle {
             kp,
-            ki: kp * kp / (4.0 * 0.252),
+            ki: kp * kp / (4.0 * J_CELL),
         }
     };
     let gentle = Driver {
@@ -281,7 +284,7 @@ fn inside_a_drivers_speed_loop_the_observer_destabilises_inverse_dynamics() {
         ..gentle
     };
     let run = |source, mode, d: Driver| run_with_driver(config(source, mode), car, enc, d, 16.0);
-    let gain = |d: &Driver, tau: f64| d.kp * car.rw * car.rw * (tau + DT) / 0.252;
+    let gain = |d: &Driver, tau: f64| d.kp * car.rw * car.rw * (tau + DT) / J_CELL;
     eprintln!("driver in the loop, 2^16 encoder; max km/h or the trip");
     let show = |name: &str, o: &Outcome| match o.tripped_at {
         Some((t, f)) => eprintln!("  {name:34} tripped {f} at {t:.3} s"),

@@ -4,7 +4,18 @@
 //! here, independently of the crate's own formulas.
 #![allow(dead_code)]
 
+use bondcell_cellctl::paper::{
+    TABLE_II_INERTIA, TABLE_II_VISCOUS_LOSS, TABLE_I_AIR_DENSITY, TABLE_I_DRAG_AREA,
+    TABLE_I_GRAVITY, TABLE_I_MASS, TABLE_I_ROLLING, TABLE_I_STANDSTILL_SPEED, TABLE_I_WHEEL_RADIUS,
+};
 use bondcell_cellctl::{CellController, Command, Config, Measurement, SpeedSignal};
+
+/// Table II's `J_cell` (kg·m²), as cells/paper_cell.toml states it.
+#[allow(dead_code)]
+pub const J_CELL: f64 = TABLE_II_INERTIA;
+/// Table II's `R1cell` (N·m·s/rad), as cells/paper_cell.toml states it.
+#[allow(dead_code)]
+pub const R_CELL: f64 = TABLE_II_VISCOUS_LOSS;
 
 /// Knuth's MMIX LCG; `next_f64` is uniform in [0, 1).
 pub struct Lcg(pub u64);
@@ -44,16 +55,23 @@ pub struct Car {
 
 impl Car {
     pub fn table_i() -> Car {
+        // vehicles/paper_hev.toml, read when the crate is built.
         Car {
-            m: 1300.0,
-            rw: 0.32,
-            a: 0.013 * 1300.0 * 9.8,
+            m: TABLE_I_MASS,
+            rw: TABLE_I_WHEEL_RADIUS,
+            a: TABLE_I_ROLLING * TABLE_I_MASS * TABLE_I_GRAVITY,
             b: 0.0,
-            c: 0.5 * 1.2 * 0.4 * 2.0,
-            v0: 0.05,
-            g: 9.8,
+            c: 0.5 * TABLE_I_AIR_DENSITY * TABLE_I_DRAG_AREA,
+            v0: TABLE_I_STANDSTILL_SPEED,
+            g: TABLE_I_GRAVITY,
             grade: 0.0,
         }
+    }
+
+    /// The car's inertia at the wheel shaft, `M·r_w²` (kg·m²).
+    #[allow(dead_code)]
+    pub fn shaft_inertia(&self) -> f64 {
+        self.m * self.rw * self.rw
     }
 
     pub fn road_force(&self, v: f64) -> f64 {
@@ -361,7 +379,7 @@ pub fn run_with_driver(cfg: Config, car: Car, speed: Speed, d: Driver, duration:
     let mut ctl = CellController::new(cfg)
         .expect("valid config")
         .with_speed_signal(signal);
-    let (j, r) = (cfg.cell.inertia, 1.2);
+    let (j, r) = (cfg.cell.inertia, R_CELL);
     let mut cell = [0.0_f64; 2];
     let mut road = [0.0_f64; 1];
     let (mut e_cell, mut e_road) = (0.0, 0.0);
