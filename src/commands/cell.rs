@@ -10,6 +10,7 @@ use bondcell_cellctl::Fault;
 use bondcell_expr::Notation;
 use bondcell_plot::{Figure, Panel};
 use bondcell_spec::{CellSpec, EmulationMode, TorqueReading};
+use bondcell_sweep::summary::{cell_json, mode_text, unstable_region};
 use bondcell_vehicle::RunOptions;
 use serde_json::json;
 
@@ -148,7 +149,7 @@ pub fn run(a: &CellArgs) -> Outcome {
     }
     let run = run_on_cell(&vehicle, &cell, &c, &options)
         .map_err(|e| Failure::model(format!("bondcell cell: {e}")))?;
-    let summary = summary_json(&run, &cell);
+    let summary = cell_json(&run, &cell);
     if let Some(dir) = &a.out {
         write_outputs(dir, &run, &cell, c.name(), &summary)?;
     }
@@ -306,94 +307,6 @@ fn mode_name(mode: &EmulationMode) -> &'static str {
     }
 }
 
-/// How the cell controller emulates the road, in words.
-fn mode_text(mode: &EmulationMode, cell: &CellSpec) -> String {
-    match *mode {
-        EmulationMode::InverseDynamics => "inverse dynamics (eq. 5)".to_string(),
-        EmulationMode::VirtualVehicle { kp, ki } => {
-            format!("virtual vehicle (kp = {kp} N·m·s/rad, ki = {ki} N·m/rad)")
-        }
-        EmulationMode::TwoMass {
-            powertrain_inertia,
-            stiffness,
-            damping,
-        } => {
-            let rig = if stiffness.is_finite() {
-                format!("shaft {stiffness} N·m/rad, {damping} N·m·s/rad, powertrain {powertrain_inertia} kg·m²")
-            } else {
-                format!("rigid shaft, powertrain {powertrain_inertia} kg·m²")
-            };
-            match bondcell_cellctl::Mode::two_mass(
-                cell.machine.inertia,
-                cell.period(),
-                powertrain_inertia,
-                stiffness,
-                damping,
-            ) {
-                bondcell_cellctl::Mode::TwoMass(t) => format!(
-                    "two-mass controller ({rig}; observer {} rad/s, kp = {} N·m·s/rad, ki = {} N·m/rad)",
-                    t.bandwidth, t.kp, t.ki
-                ),
-                _ => format!("two-mass controller ({rig})"),
-            }
-        }
-    }
-}
-
-/// Where the map of `cell stability` (Table II cell, 0.5 kg·m² beyond a
-/// shaft of 10²–10⁶ N·m/rad) calls this cell's controller unstable, in
-/// words; `None` where it is stable over the whole map, or where the map
-/// does not apply (another rate than its current loop divides, a loss it
-/// does not model).
-pub fn unstable_region(cell: &CellSpec) -> Option<String> {
-    use bondcell_cell::extended::{analyse, log_space, MapConfig, Variant, VirtualGains};
-    let mut config = MapConfig::table_ii(0.5);
-    config.stiffness = log_space(1e2, 1e6, 17);
-    config.rates = vec![cell.rate];
-    let sensor = matches!(cell.torque, TorqueReading::Sensor);
-    let (mode, variant) = match cell.mode {
-        EmulationMode::InverseDynamics => (
-            "eq. (5)",
-            Variant::of(&bondcell_cellctl::Mode::InverseDynamics, sensor),
-        ),
-        EmulationMode::VirtualVehicle { kp, ki } => {
-            config.virtual_gains = VirtualGains::Fixed(kp, ki);
-            (
-                "the virtual vehicle",
-                Variant::of(&bondcell_cellctl::Mode::VirtualVehicle { kp, ki }, sensor),
-            )
-        }
-        EmulationMode::TwoMass { .. } => (
-            "the two-mass controller",
-            if sensor {
-                Variant::TwoMassSensor
-            } else {
-                Variant::TwoMassObserver
-            },
-        ),
-    };
-    if let TorqueReading::Observer(tau) = cell.torque {
-        config.tau = bondcell_cell::extended::ObserverTau::Fixed(tau);
-    }
-    let index = Variant::ALL.iter().position(|v| *v == variant)?;
-    let tau = config.tau.at(1.0 / cell.rate);
-    let mut bad = Vec::new();
-    for &k in &config.stiffness {
-        let m = analyse(&config.spec.with_stiffness(k), &config, cell.rate, tau).ok()?;
-        if !m[index].stable {
-            bad.push(k);
-        }
-    }
-    let (lo, hi) = (bad.first()?, bad.last()?);
-    Some(format!(
-        "warning: at {:.0} Hz {mode} ({}) is unstable on a compliant shaft of {lo:.2e}–{hi:.2e} N·m/rad to a 0.5 kg·m² powertrain ({} of {} stiffnesses of the map, `bondcell cell stability`); this run's shaft is rigid",
-        cell.rate,
-        if sensor { "torque sensor" } else { "sensorless" },
-        bad.len(),
-        config.stiffness.len()
-    ))
-}
-
 /// Fig. 7-style picture of a cell run on `cell`.
 pub fn figure(run: &CellRun, cycle: &str, cell: &CellSpec) -> Figure {
     let (names, rows) = run.columns();
@@ -437,41 +350,6 @@ pub fn figure(run: &CellRun, cycle: &str, cell: &CellSpec) -> Figure {
             source_text(&cell.torque, &cell.mode),
             run.road.summary.vehicle
         ))
-}
-
-fn summary_json(run: &CellRun, cell: &CellSpec) -> serde_json::Value {
-    // One pass over the run's commands (1.4 M on UDDS at 1 kHz).
-    let limits = run.limits();
-    let k = &run.comparison;
-    let e = &run.energy;
-    json!({
-        "cycle": run.road.summary.cycle,
-        "vehicle": run.road.summary.vehicle,
-        "cell": cell.name,
-        "cell_controller_hz": cell.rate,
-        "torque_source": match cell.torque { TorqueReading::Sensor => "sensor".to_string(), TorqueReading::Observer(tau) => format!("observer (tau = {tau} s)") },
-        "mode": mode_text(&cell.mode, cell),
-        "stability_warning": unstable_region(cell),
-        "max_speed_error_kmh": k.max_speed_error_kmh,
-        "rms_speed_error_kmh": k.rms_speed_error_kmh,
-        "rms_torque_error_nm": k.rms_torque_error_nm,
-        "max_torque_error_nm": k.max_torque_error_nm,
-        "energy_j": {
-            "powertrain_output": e.powertrain_output,
-            "absorbed_by_cell": e.absorbed_at_shaft,
-            "delivered_by_cell": e.delivered_at_shaft,
-            "returned_to_grid": e.returned_to_grid,
-            "drawn_from_grid": e.drawn_from_grid,
-        },
-        "recovered_share_of_powertrain_output": e.recovered_share,
-        "cell_limits": {
-            "torque_limited_s": limits.torque_limited_s,
-            "power_limited_s": limits.power_limited_s,
-            "first_limited_at_s": limits.first_limited_at,
-            "tripped": limits.trips.is_tripped(),
-        },
-        "road": vehicle::summary_json(&run.road.summary),
-    })
 }
 
 /// What a reader comparing the derived law with the paper's eq. (5) and

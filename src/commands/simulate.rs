@@ -2,8 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
-use bondcell_graph::ElementKind;
-use bondcell_sim::{choose_method, Method, Plant, Simulation};
+use std::sync::Arc;
+
+use bondcell_sim::Plant;
+use bondcell_sweep::model_run::{self, LoadedModel};
+use bondcell_sweep::{JobError, ModelJob, ModelSource, Solver};
 use serde_json::json;
 
 use crate::exit::{Failure, Outcome, Status};
@@ -73,219 +76,84 @@ pub struct Options {
     pub json: bool,
 }
 
-/// The integrator the flags ask for, refusing those that do not apply to
-/// it; `None` for `auto` (chosen from the model), with its tolerances.
-fn resolve_solver(o: &Options) -> Result<(Option<Method>, f64, f64), Failure> {
-    let refuse = |flag: &str, why: &str| {
-        Failure::usage(format!("bondcell simulate: {flag} does not apply: {why}"))
-    };
-    if o.solver != SolverFlag::Rk4 && o.step.is_some() {
-        return Err(refuse(
-            "--step",
-            "only --solver rk4 takes a fixed step (the other solvers choose theirs from --rtol and --atol)",
-        ));
-    }
-    if o.solver == SolverFlag::Rk4 {
-        if let Some(flag) = [("--rtol", o.rtol), ("--atol", o.atol)]
-            .iter()
-            .find_map(|(f, v)| v.map(|_| *f))
-        {
-            return Err(refuse(
-                flag,
-                "--solver rk4 takes a fixed step (--step) and controls no error",
-            ));
+impl From<SolverFlag> for Solver {
+    fn from(s: SolverFlag) -> Solver {
+        match s {
+            SolverFlag::Auto => Solver::Auto,
+            SolverFlag::Rk4 => Solver::Rk4,
+            SolverFlag::Dopri5 => Solver::Dopri5,
+            SolverFlag::Stiff => Solver::Stiff,
         }
     }
-    let positive = |flag: &str, v: Option<f64>, default: f64| match v {
-        None => Ok(default),
-        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
-        Some(x) => Err(Failure::usage(format!(
-            "bondcell simulate: {flag} {x}: must be a positive number"
-        ))),
-    };
-    let rtol = positive("--rtol", o.rtol, 1e-6)?;
-    let atol = positive("--atol", o.atol, 1e-9)?;
-    let method = match o.solver {
-        SolverFlag::Rk4 => Some(Method::Rk4 {
-            h: positive("--step", o.step, o.t_end / 10_000.0)?,
-        }),
-        SolverFlag::Dopri5 => Some(Method::dopri5(rtol, atol)),
-        SolverFlag::Stiff => Some(Method::stiff(rtol, atol)),
-        SolverFlag::Auto => None,
-    };
-    Ok((method, rtol, atol))
 }
 
-/// `--outputs a,b,a`: each name once, in the order first given.
+/// `--outputs a,b,a`: the names, empty ones dropped (the run keeps each
+/// once).
 fn output_list(list: &str) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        if !out.iter().any(|n| n == name) {
-            out.push(name.to_string());
-        }
-    }
-    out
+    list.split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(String::from)
+        .collect()
 }
 
-/// Run `simulate`.
+/// A job's refusal as the command's: a setting that does not fit is a
+/// usage error (exit 2), a run that fails a model problem (exit 1).
+fn failure(e: JobError) -> Failure {
+    match e {
+        JobError::Run(why) => Failure::model(format!("bondcell simulate: the run failed: {why}")),
+        e => Failure::usage(format!("bondcell simulate: {e}")),
+    }
+}
+
+/// The flags as a job (the settings parsed, the model not yet read).
+fn job(o: &Options) -> Result<ModelJob, Failure> {
+    let mut job = ModelJob::new(ModelSource::File(o.file.clone()), o.t_end);
+    job.solver = o.solver.into();
+    job.rtol = o.rtol;
+    job.atol = o.atol;
+    job.step = o.step;
+    job.dt_out = o.dt_out;
+    // Refused before the model is read.
+    model_run::resolve_solver(&job).map_err(failure)?;
+    job.params = model_file::settings(&o.parameters.set, "set")?;
+    job.inputs = model_file::settings(&o.input, "input")?;
+    job.init = model_file::settings(&o.init, "init")?;
+    job.outputs = o.outputs.as_deref().map(output_list);
+    Ok(job)
+}
+
+/// Run `simulate`: the path of a model job (`bondcell_sweep`), with the
+/// command line's diagnostics, input table and outputs.
 pub fn run(o: &Options) -> Outcome {
-    if !(o.t_end.is_finite() && o.t_end > 0.0) {
-        return Err(Failure::usage(
-            "bondcell simulate: --t-end must be a positive number of seconds",
-        ));
-    }
-    let (chosen, rtol, atol) = resolve_solver(o)?;
+    let job = job(o)?;
     let model = model_file::load(&o.file)?;
-    let sys = model_file::derive(&model)?;
-    let overrides = model_file::settings(&o.parameters.set, "set")?;
-    let inputs = model_file::settings(&o.input, "input")?;
-    let inits = model_file::settings(&o.init, "init")?;
-
-    let default_outputs: Vec<String> = {
-        let mut v = Vec::new();
-        for name in &sys.bond_names {
-            v.push(format!("{name}.e"));
-            v.push(format!("{name}.f"));
-        }
-        v.extend(
-            sys.signals
-                .iter()
-                .map(|(s, _)| s)
-                .chain(sys.sampled.iter().map(|x| &x.symbol))
-                .map(|s| sys.pool().symbol_name(*s).to_string()),
-        );
-        v
-    };
-    let outputs: Vec<String> = match &o.outputs {
-        // The states are recorded in any case (the first columns): named
-        // again, they would be columns twice.
-        Some(list) => output_list(list)
-            .into_iter()
-            .filter(|n| sys.state_index(n).is_none())
-            .collect(),
-        None => default_outputs,
-    };
-    // Parameter values the laws cannot take (a negative mass), refused
-    // with the element and the parameter.
-    let given: Vec<(&str, f64)> = overrides.iter().map(|(n, v)| (n.as_str(), *v)).collect();
-    sys.check_parameters(&given)
-        .map_err(|e| Failure::usage(format!("bondcell simulate: {}: {e}", o.file.display())))?;
-    let mut builder = Plant::builder(&sys);
-    for (n, v) in &overrides {
-        builder = builder.set(n, *v);
-    }
-    let refs: Vec<&str> = outputs.iter().map(String::as_str).collect();
-    let mut plant = builder
-        .outputs(&refs)
-        .build()
-        .map_err(|e| Failure::usage(format!("bondcell simulate: {e}")))?;
-
-    // Inputs: zero unless given.
-    let mut u = vec![0.0; plant.input_names().len()];
-    for (n, v) in &inputs {
-        let i = plant.input_index(n).ok_or_else(|| {
-            Failure::usage(format!(
-                "bondcell simulate: the model has no input `{n}` (inputs: {})",
-                plant.input_names().join(", ")
-            ))
-        })?;
-        u[i] = *v;
-    }
-    plant
-        .set_inputs(&u)
-        .map_err(|e| Failure::usage(e.to_string()))?;
-
-    // Initial states: the model's `init`, then `--init`.
-    let mut x0 = plant.initial_state().to_vec();
-    for s in &model.initial_states {
-        let el = model.graph.element(s.element);
-        let var = if el.kind == ElementKind::I { "p" } else { "q" };
-        if let Some(i) = plant
-            .state_names()
-            .iter()
-            .position(|n| *n == format!("{}.{var}", el.name))
-        {
-            x0[i] = s.value;
-        }
-    }
-    for (n, v) in &inits {
-        let i = plant
-            .state_names()
-            .iter()
-            .position(|s| s == n)
-            .ok_or_else(|| {
-                Failure::usage(format!(
-                    "bondcell simulate: no state `{n}` (states: {})",
-                    plant.state_names().join(", ")
-                ))
-            })?;
-        x0[i] = *v;
-    }
-
-    let method = match chosen {
-        Some(m) => m,
-        None => {
-            choose_method(&mut plant, 0.0, &x0, o.t_end, rtol, atol)
-                .map_err(|e| Failure::model(e.to_string()))?
-                .0
-        }
-    };
-    let dt_out = o.dt_out.unwrap_or(o.t_end / 500.0);
+    let system = model_file::derive(&model)?;
+    let loaded = LoadedModel { model, system };
+    let compiled = Arc::new(model_run::compile(&loaded, &job).map_err(failure)?);
     let mut table = match &o.inputs {
-        Some(path) => Some(InputTable::load(path, plant.input_names())?),
+        Some(path) => Some(InputTable::load(
+            path,
+            Plant::from_compiled(Arc::clone(&compiled)).input_names(),
+        )?),
         None => None,
     };
-    // Refused before the run when it cannot finish (too short, too late,
-    // too many rows or steps), with the reason.
-    let columns =
-        1 + plant.state_names().len() + plant.output_names().len() + plant.input_names().len();
-    bondcell_sim::check_run(0.0, o.t_end, dt_out, columns, &method)
-        .map_err(|e| Failure::usage(format!("bondcell simulate: {e}")))?;
-    let mut sim = Simulation::new(plant, method, 0.0, &x0)
-        .map_err(|e| Failure::usage(format!("bondcell simulate: {e}")))?;
-    let trace = match table.as_mut() {
-        Some(t) => sim.run(o.t_end, dt_out, &mut [t]),
-        None => sim.run(o.t_end, dt_out, &mut []),
+    let run = match table.as_mut() {
+        Some(t) => model_run::simulate(&loaded, compiled, &job, &mut [t]),
+        None => model_run::simulate(&loaded, compiled, &job, &mut []),
     }
-    .map_err(|e| Failure::model(format!("bondcell simulate: the run failed: {e}")))?;
+    .map_err(failure)?;
+    let trace = &run.trace;
     if let Some(path) = &o.out {
         let mut set = OutputSet::new();
         set.add(path, trace.to_csv());
         set.commit("bondcell simulate")?;
     }
-    let stats = sim.stats();
     if o.json {
-        let units = model.variable_units();
-        let columns: Vec<_> = std::iter::once(json!({"name": "t", "unit": "s"}))
-            .chain(trace.names.iter().map(|n| {
-                // A variable's unit from the domains the model's
-                // units tell, a signal's or input's as declared;
-                // null where the model does not say.
-                let unit = units.get(n.as_str()).copied().or_else(|| model.unit(n));
-                json!({"name": n, "unit": unit})
-            }))
-            .collect();
-        let last = trace.rows.last().cloned().unwrap_or_default();
-        let final_values: serde_json::Map<String, serde_json::Value> = trace
-            .names
-            .iter()
-            .cloned()
-            .zip(last.into_iter().map(|v| json!(v)))
-            .collect();
-        let summary = json!({
-            "model": o.file.display().to_string(),
-            "t_end": o.t_end,
-            "dt_out": dt_out,
-            "solver": method.name(),
-            "steps": stats.accepted,
-            "rejected": stats.rejected,
-            "events": sim.events(),
-            "rate_evaluations": sim.plant().evaluations,
-            "samples": trace.time.len(),
-            "columns": columns,
-            "final": final_values,
-            "out": o.out.as_ref().map(|p| p.display().to_string()),
-        });
+        let mut summary = model_run::model_json(&loaded, &job, &run);
+        if let Some(out) = &o.out {
+            summary["out"] = json!(out.display().to_string());
+        }
         println!(
             "{}",
             serde_json::to_string_pretty(&summary).unwrap_or_default()
@@ -302,8 +170,8 @@ pub fn run(o: &Options) -> Outcome {
                 .map(Path::display)
                 .map(|d| d.to_string())
                 .unwrap_or_default(),
-            method.name(),
-            stats.accepted
+            run.method.name(),
+            run.steps
         );
     }
     Ok(Status::Ok)

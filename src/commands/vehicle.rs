@@ -3,11 +3,11 @@
 
 use std::path::PathBuf;
 
+use bondcell_sweep::summary::{vehicle_json, with_balance};
 use bondcell_vehicle::{
     run_charge_balanced, run_cycle, RunOptions, SocBalance, Summary, VehicleModel,
     BALANCE_TOLERANCE,
 };
-use serde_json::{json, Value};
 
 use crate::commands::cycle;
 use crate::commands::data::{self, DataArgs};
@@ -122,7 +122,7 @@ pub fn run(a: &VehicleArgs) -> Outcome {
     if a.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&with_balance(summary_json(&run.summary), balance))
+            serde_json::to_string_pretty(&with_balance(vehicle_json(&run.summary), balance))
                 .unwrap_or_default()
         );
     } else {
@@ -132,35 +132,6 @@ pub fn run(a: &VehicleArgs) -> Outcome {
         }
     }
     Ok(Status::Ok)
-}
-
-/// A number for JSON: NaN and infinities (a car without a battery has no
-/// state of charge) become null.
-fn num(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        Value::Null
-    }
-}
-
-/// The summary with how its start charge was found.
-fn with_balance(mut summary: Value, balance: Option<SocBalance>) -> Value {
-    let b = match balance {
-        Some(b) => json!({
-            "method": "start_soc_iterated",
-            "runs": b.runs,
-            "start_soc": b.start_soc,
-            "end_soc": b.end_soc,
-            "balanced": b.balanced,
-            "tolerance_of_fuel_energy": BALANCE_TOLERANCE,
-        }),
-        None => json!({"method": "none"}),
-    };
-    if let Value::Object(m) = &mut summary {
-        m.insert("soc_balance".into(), b);
-    }
-    summary
 }
 
 fn print_balance(b: &SocBalance) {
@@ -179,71 +150,6 @@ fn print_balance(b: &SocBalance) {
             b.runs, b.start_soc, b.end_soc
         );
     }
-}
-
-/// The fuel object of the summary.
-fn fuel_json(s: &Summary) -> Value {
-    let Some(f) = &s.fuel else {
-        return Value::Null;
-    };
-    let charge = f.charge.as_ref().map(|c| {
-        json!({
-            "net_battery_energy_j": c.net_energy_j,
-            "relative_to_fuel_energy": c.relative_to_fuel,
-            "charge_sustaining_j1711": c.charge_sustaining,
-            "corrected_grams": c.corrected_grams,
-            "corrected_l_per_100km": num(c.corrected_l_per_100km),
-            "corrected_mpg_us": num(c.corrected_mpg_us),
-        })
-    });
-    json!({
-        "grams": f.grams,
-        "litres": f.litres,
-        "l_per_100km": num(f.l_per_100km),
-        "mpg_us": num(f.mpg_us),
-        "co2_g_per_km": num(f.co2_g_per_km),
-        "fuel_energy_j": f.fuel_energy_j,
-        "mean_engine_efficiency": num(f.engine_efficiency),
-        "charge_correction": charge,
-    })
-}
-
-/// The summary as JSON (shared with `cell`).
-pub fn summary_json(s: &Summary) -> Value {
-    let e = &s.energies;
-    let quality = s.drive_quality.as_ref().map(|q| {
-        json!({"rmsse_kmh": q.rmsse_kmh, "iwr": q.iwr, "ascr": q.ascr, "er": q.er, "dr": q.dr, "eer": q.eer})
-    });
-    let tolerance = s.tolerance.as_ref().map(|t| {
-        json!({
-            "violations": t.violation_count(),
-            "time_out_of_band_s": t.time_out_of_band_s,
-            "passes": t.passes(),
-        })
-    });
-    json!({
-        "vehicle": s.vehicle,
-        "cycle": s.cycle,
-        "duration_s": s.duration_s,
-        "distance_km": s.distance_km,
-        "max_speed_error_kmh": s.max_speed_error_kmh,
-        "trace_tolerance": tolerance,
-        "drive_quality_j2951": quality,
-        "fuel": fuel_json(s),
-        "energy_j": {
-            "ice": e.ice, "em": e.em, "generator": e.generator, "brakes": e.brakes, "rolling": e.rolling, "aero": e.aero,
-            "grade": e.grade, "launch_device": e.launch_device, "gearbox": e.gearbox, "accessories": e.accessories,
-            "kinetic_change": e.kinetic, "battery_terminals": e.battery,
-        },
-        "energy_balance_residual_j": e.residual,
-        "energy_balance_relative": e.relative_residual,
-        "soc_start": num(s.soc_start),
-        "soc_end": num(s.soc_end),
-        "gear_shifts": s.gear_shifts,
-        "engine_within_limits": s.engine_within_limits,
-        "steps": s.steps,
-        "events": s.events,
-    })
 }
 
 fn print_summary(s: &Summary) {
