@@ -49,7 +49,7 @@ pub use cell::{
     CellLoss, CellMachineSpec, CellShaft, CellSpec, EmulationMode, GridPathSpec, LossPlace,
     SetCoefficients, SpeedReading, StandstillRule, TorqueReading,
 };
-pub use doc::{line_col, Document, Node, Origin};
+pub use doc::{line_col, Document, Node, Origin, Value};
 pub use error::{Problem, SpecError, SpecErrors};
 pub use reader::Parameter;
 pub use rig::{

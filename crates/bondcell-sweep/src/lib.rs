@@ -33,16 +33,24 @@
 
 mod cycle;
 mod error;
+pub mod expand;
 mod job;
 pub mod model_run;
 mod shared;
+pub mod spec;
 pub mod summary;
+mod sweep;
+pub mod table;
 
 pub use cycle::CycleRef;
 pub use error::{JobError, Located};
+pub use expand::{expand, run_id, Run};
 pub use job::{
     load_cell, load_vehicle, run_job, split_overrides, CellJob, Job, VehicleJob, DEFAULT_DT_OUT,
 };
 pub use model_run::{ModelJob, ModelSource, Solver};
 pub use shared::{run_many, run_many_with};
+pub use spec::{ParamValue, SweepSpec};
 pub use summary::Summary;
+pub use sweep::{assemble, result_row, run_sweep, Progress, Row, SweepOptions, SweepReport};
+pub use table::{Table, TableError};
