@@ -148,6 +148,14 @@ enum Command {
         #[command(flatten)]
         args: commands::cell::CellArgs,
     },
+    /// Many runs of a model, vehicle or cell over parameter grids, lists
+    /// or Latin-hypercube samples and cycles, from a TOML spec: a table
+    /// with a row per run (parameters beside the kept summary figures, a
+    /// failed run with its error), CSV and Parquet; runs already in the
+    /// CSV are skipped, so a stopped sweep resumes.
+    ///
+    /// Example: bondcell sweep examples/sweeps/motor.toml --threads 2
+    Sweep(commands::sweep::Options),
     /// Draw a model's bond graph (or a vehicle file's, `.toml`) as in the
     /// paper: labels, half-arrows, causal strokes, signals; derivative
     /// causality and algebraic loops in colour.
@@ -337,6 +345,7 @@ fn main() -> ExitCode {
         Command::Check { file, json } => commands::check::run(&file, json),
         Command::Equations { file, latex, bonds } => commands::equations::run(&file, latex, bonds),
         Command::Simulate(o) => commands::simulate::run(&o),
+        Command::Sweep(o) => commands::sweep::run(&o),
         Command::Linearize {
             file,
             at,

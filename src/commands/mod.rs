@@ -14,6 +14,7 @@ pub mod linearize;
 pub mod paper;
 pub mod render;
 pub mod simulate;
+pub mod sweep;
 pub mod vehicle;
 
 /// `--set NAME=VALUE`, the parameter overrides of the commands that take
