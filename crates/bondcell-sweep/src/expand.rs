@@ -235,7 +235,8 @@ pub(crate) fn interval(
             ub.as_deref().unwrap_or("none")
         ));
     }
-    if !(a < b) {
+    // Both ends are finite (read so): `>=` is the negation of `<`.
+    if a >= b {
         return Err(format!("the low end {a} is not below the high end {b}"));
     }
     Ok((a, b, ua))

@@ -200,3 +200,37 @@ pub fn run_many_with(
         _ => work(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::collections::HashMap;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    use super::Memo;
+
+    #[test]
+    fn a_shared_key_is_made_once_and_dropped_after_its_last_use() {
+        let memo: Memo<&str, usize> = Memo::counted(HashMap::from([("a", 3), ("b", 1)]));
+        let made = AtomicUsize::new(0);
+        let make = || {
+            made.fetch_add(1, Ordering::SeqCst);
+            Ok(7)
+        };
+        // Three threads ask for `a` at once: one makes it, all get it.
+        std::thread::scope(|s| {
+            for _ in 0..3 {
+                s.spawn(|| assert_eq!(*memo.get(&"a", make).expect("made"), 7));
+            }
+        });
+        assert_eq!(made.load(Ordering::SeqCst), 1);
+        assert!(
+            memo.slots.lock().unwrap().is_empty(),
+            "dropped after its last use"
+        );
+        // A key needed once, or not counted, is made for each asker.
+        memo.get(&"b", make).expect("made");
+        memo.get(&"c", make).expect("made");
+        memo.get(&"c", make).expect("made");
+        assert_eq!(made.load(Ordering::SeqCst), 4);
+    }
+}
