@@ -89,3 +89,34 @@ fn a_bad_sweep_spec_is_refused_at_its_line_and_column() {
     );
     assert!(!dir.join("bad.csv").exists());
 }
+
+/// `bondcell vehicle --json` and `bondcell cell --json` print the
+/// summaries a job gives, to the bit: one code makes both.
+#[test]
+fn vehicle_and_cell_jobs_give_the_summaries_the_commands_print() {
+    use bondcell_sweep::{run_job, CellJob, CycleRef, Job, VehicleJob};
+    let set = ["vehicle.test_mass=1400 kg", "cell.controller.kp=40"];
+    let (code, out, err) = bondcell(&["vehicle", "--cycle", "ece15", "--set", set[0], "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let mut v = VehicleJob::new(None, CycleRef::named("ece15"));
+    v.set = vec![set[0].to_string()];
+    let job = run_job(&Job::Vehicle(v)).expect("runs");
+    // The same text: each number in its shortest round-trip form, so the
+    // same bits.
+    let text = |s: &bondcell_sweep::Summary| serde_json::to_string_pretty(s.json()).expect("JSON");
+    assert_eq!(out.trim_end(), text(&job));
+
+    let (code, out, err) = bondcell(&[
+        "cell", "--cycle", "ece15", "--set", set[0], "--set", set[1], "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut c = CellJob::new(None, None, CycleRef::named("ece15"));
+    c.set = set.iter().map(|s| s.to_string()).collect();
+    let job = run_job(&Job::Cell(c)).expect("runs");
+    assert_eq!(out.trim_end(), text(&job));
+    // Not vacuous: the figures are there.
+    assert!(job
+        .figure("road.fuel.l_per_100km")
+        .and_then(|v| v.as_f64())
+        .is_some());
+}

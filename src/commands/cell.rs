@@ -10,7 +10,7 @@ use bondcell_cellctl::Fault;
 use bondcell_expr::Notation;
 use bondcell_plot::{Figure, Panel};
 use bondcell_spec::{CellSpec, EmulationMode, TorqueReading};
-use bondcell_sweep::summary::{cell_json, mode_text, unstable_region};
+use bondcell_sweep::summary::{cell_json_warned, mode_text, unstable_region};
 use bondcell_vehicle::RunOptions;
 use serde_json::json;
 
@@ -144,12 +144,14 @@ pub fn run(a: &CellArgs) -> Outcome {
             ..RunOptions::default()
         },
     };
-    if let Some(w) = unstable_region(&cell) {
+    // Computed once, for standard error and the summary: a stability map.
+    let warning = unstable_region(&cell);
+    if let Some(w) = &warning {
         eprintln!("bondcell cell: {w}");
     }
     let run = run_on_cell(&vehicle, &cell, &c, &options)
         .map_err(|e| Failure::model(format!("bondcell cell: {e}")))?;
-    let summary = cell_json(&run, &cell);
+    let summary = cell_json_warned(&run, &cell, warning);
     if let Some(dir) = &a.out {
         write_outputs(dir, &run, &cell, c.name(), &summary)?;
     }

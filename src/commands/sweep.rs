@@ -24,6 +24,10 @@ pub struct Options {
     /// Threads (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Run again the runs whose row holds an error (after mending a file:
+    /// a run is named by its files' paths, not their contents).
+    #[arg(long)]
+    pub retry_failed: bool,
     /// A JSON report on standard output (runs, ran, skipped, failed, files).
     #[arg(long)]
     pub json: bool,
@@ -67,6 +71,7 @@ pub fn run(o: &Options) -> Outcome {
         threads: o.threads,
         csv: Some(csv.clone()),
         parquet: Some(parquet.clone()),
+        retry_failed: o.retry_failed,
         ..SweepOptions::default()
     };
     let bar = bar();

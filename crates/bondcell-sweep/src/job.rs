@@ -179,8 +179,8 @@ pub(crate) fn run_vehicle(job: &VehicleJob, model: &VehicleModel) -> Result<Summ
     )))
 }
 
-/// Run a cell job.
-pub(crate) fn run_cell(job: &CellJob) -> Result<Summary, JobError> {
+/// Run a cell job, its stability warning from `shared`.
+pub(crate) fn run_cell(job: &CellJob, shared: &Shared) -> Result<Summary, JobError> {
     let dt_out = positive_dt_out(job.dt_out)?;
     let (vset, cset) = split_overrides(&job.set);
     let vehicle = load_vehicle(job.vehicle.as_deref(), &vset)?;
@@ -194,7 +194,10 @@ pub(crate) fn run_cell(job: &CellJob) -> Result<Summary, JobError> {
     };
     let run =
         run_on_cell(&vehicle, &cell, &cycle, &options).map_err(|e| JobError::Run(e.to_string()))?;
-    Ok(Summary::new(summary::cell_json(&run, &cell)))
+    let warning = shared.stability_warning(&cell);
+    Ok(Summary::new(summary::cell_json_warned(
+        &run, &cell, warning,
+    )))
 }
 
 /// Run a model job on shared compilations.

@@ -106,6 +106,9 @@ pub(crate) struct Shared {
     models: Memo<ModelSource, LoadedModel>,
     plants: Memo<PlantKey, CompiledPlant>,
     vehicles: Memo<VehicleKey, VehicleModel>,
+    /// The stability warnings of the cells run, by what they read: a few
+    /// short texts, kept for the whole batch.
+    stability: Mutex<HashMap<String, Arc<OnceLock<Option<String>>>>>,
 }
 
 /// How often each key occurs among `jobs`.
@@ -131,7 +134,19 @@ impl Shared {
                 Job::Vehicle(v) => Some((v.vehicle.clone(), v.set.clone())),
                 _ => None,
             }))),
+            stability: Mutex::default(),
         }
+    }
+
+    /// The stability warning of a cell's controller, computed once per
+    /// rate, mode and torque reading.
+    pub(crate) fn stability_warning(&self, cell: &bondcell_spec::CellSpec) -> Option<String> {
+        let slot = {
+            let mut map = self.stability.lock().unwrap_or_else(|p| p.into_inner());
+            Arc::clone(map.entry(crate::summary::stability_key(cell)).or_default())
+        };
+        slot.get_or_init(|| crate::summary::unstable_region(cell))
+            .clone()
     }
 
     /// The model of `source`, read and derived.
@@ -161,7 +176,7 @@ impl Shared {
                 })?;
                 job::run_vehicle(v, &model)
             }
-            Job::Cell(c) => job::run_cell(c),
+            Job::Cell(c) => job::run_cell(c, self),
         }
     }
 }

@@ -142,6 +142,9 @@ pub fn mode_text(mode: &EmulationMode, cell: &CellSpec) -> String {
 /// words; `None` where it is stable over the whole map, or where the map
 /// does not apply (another rate than its current loop divides, a loss it
 /// does not model).
+///
+/// It reads only `cell.rate`, `cell.mode` and `cell.torque`
+/// ([`stability_key`]).
 pub fn unstable_region(cell: &CellSpec) -> Option<String> {
     use bondcell_cell::extended::{analyse, log_space, MapConfig, Variant, VirtualGains};
     let mut config = MapConfig::table_ii(0.5);
@@ -191,8 +194,26 @@ pub fn unstable_region(cell: &CellSpec) -> Option<String> {
     ))
 }
 
+/// What [`unstable_region`] reads of a cell, as a key: two cells with the
+/// same key have the same warning.
+pub fn stability_key(cell: &CellSpec) -> String {
+    format!("{:?}|{:?}|{:?}", cell.rate, cell.mode, cell.torque)
+}
+
 /// A cell run's summary as `bondcell cell --json` prints it.
 pub fn cell_json(run: &CellRun, cell: &CellSpec) -> Value {
+    cell_json_warned(run, cell, unstable_region(cell))
+}
+
+/// The same with the cell's [`unstable_region`] given: it depends only
+/// on the cell's rate, mode and torque reading, and costs more than a
+/// short run (a stability map of 17 shafts), so the runs of a sweep on
+/// one controller compute it once.
+pub fn cell_json_warned(
+    run: &CellRun,
+    cell: &CellSpec,
+    stability_warning: Option<String>,
+) -> Value {
     // One pass over the run's commands (1.4 M on UDDS at 1 kHz).
     let limits = run.limits();
     let k = &run.comparison;
@@ -204,7 +225,7 @@ pub fn cell_json(run: &CellRun, cell: &CellSpec) -> Value {
         "cell_controller_hz": cell.rate,
         "torque_source": match cell.torque { TorqueReading::Sensor => "sensor".to_string(), TorqueReading::Observer(tau) => format!("observer (tau = {tau} s)") },
         "mode": mode_text(&cell.mode, cell),
-        "stability_warning": unstable_region(cell),
+        "stability_warning": stability_warning,
         "max_speed_error_kmh": k.max_speed_error_kmh,
         "rms_speed_error_kmh": k.rms_speed_error_kmh,
         "rms_torque_error_nm": k.rms_torque_error_nm,

@@ -28,6 +28,10 @@ pub struct SweepOptions {
     pub parquet: Option<PathBuf>,
     /// The least time between two writes of the CSV while the sweep runs.
     pub checkpoint: Duration,
+    /// Run again the runs whose row in the CSV holds an error (after a
+    /// model or data file was mended: a run is named by its files' paths,
+    /// not their contents).
+    pub retry_failed: bool,
 }
 
 impl Default for SweepOptions {
@@ -37,6 +41,7 @@ impl Default for SweepOptions {
             csv: None,
             parquet: None,
             checkpoint: Duration::from_secs(2),
+            retry_failed: false,
         }
     }
 }
@@ -239,7 +244,9 @@ pub fn run_sweep(
                 .cloned()
                 .zip(cells.iter().cloned())
                 .collect();
+            let failed = row.get(ERROR).is_some_and(Option::is_some);
             match row.get(RUN_ID).cloned().flatten() {
+                Some(_) if failed && options.retry_failed => {}
                 Some(id) if ids.contains(id.as_str()) => {
                     done.insert(id, row);
                 }

@@ -75,6 +75,23 @@ fn run_many_gives_each_job_its_own_result_in_order_bit_for_bit() {
     jobs.push(vehicle("wltc3a-extrahigh", "1300 kg"));
     jobs.push(vehicle("ece15", "1500 kg"));
     jobs.push(vehicle("ece15", "-1 kg"));
+    // A 30 s cycle of its own (a launch to 30 km/h, a cruise, a stop): a
+    // cell run at 1 kHz is long on a standard cycle.
+    let dir = std::env::temp_dir().join(format!("bondcell-sweep-jobs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    let short = dir.join("short.csv");
+    let rows: String = (0..=30)
+        .map(|t| {
+            format!(
+                "{t},{}\n",
+                3.0 * f64::from(t.min(10)).min(f64::from(30 - t).max(0.0))
+            )
+        })
+        .collect();
+    std::fs::write(&short, format!("t,v_kmh\n{rows}")).expect("writes");
+    let mut cell = CellJob::new(None, None, CycleRef::named(short.display().to_string()));
+    cell.set = vec!["cell.inertia=0.3 kg m^2".into()];
+    jobs.push(Job::Cell(cell));
     let alone: Vec<String> = jobs.iter().map(|j| bits(&run_job(j))).collect();
     for threads in [Some(1), Some(2), None] {
         let many: Vec<String> = run_many(&jobs, threads).iter().map(bits).collect();
@@ -91,6 +108,7 @@ fn run_many_gives_each_job_its_own_result_in_order_bit_for_bit() {
     );
     assert!(alone[13].starts_with("error:"), "{}", alone[13]);
     assert!(alone[13].contains("vehicle.test_mass"), "{}", alone[13]);
+    assert!(alone[14].contains("rms_torque_error_nm"), "{}", alone[14]);
 }
 
 #[test]

@@ -159,6 +159,13 @@ fn a_stopped_sweep_runs_only_what_its_table_lacks_and_ends_with_the_same_table()
         .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
         .collect();
     assert_eq!(names.len(), 2, "{names:?}");
+
+    // Asked to, the failed runs run again (and fail again), the rest not.
+    let mut o = options(&part);
+    o.retry_failed = true;
+    let retried = run_sweep(&spec, &o, &|_| {}).expect("resumes");
+    assert_eq!((retried.ran, retried.failed, retried.skipped), (6, 6, 6));
+    assert_eq!(std::fs::read(part.join("t.csv")).expect("csv"), csv);
 }
 
 #[test]
