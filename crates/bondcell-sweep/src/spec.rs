@@ -24,9 +24,17 @@
 //!
 //! The runs are every combination of the cycles, the grid's points, the
 //! list's entries and the samples (each counts as one when absent); a
-//! parameter is varied by one of them only.
+//! parameter is varied by one of them only. Paths to files are as on the
+//! command line, relative to the working directory. A model sweep names
+//! `model` and `t_end`, and may give `solver`, `rtol`, `atol`, `step`,
+//! `dt_out`, `outputs`, `inputs` and `init` as `bondcell simulate` takes
+//! them; its parameters are numbers in SI. A vehicle sweep may give
+//! `dt_out` and `balance_soc`; a cell sweep names `cell` (and `vehicle`,
+//! the paper's HEV otherwise).
 
 use bondcell_spec::{Document, Node, Problem, SpecError, SpecErrors, Value};
+
+use crate::table::{CYCLE, ERROR, RUN_ID};
 
 /// A parameter value as written: a number (SI), or a string, a quantity
 /// with its unit (`"1300 kg"`) or a choice.
@@ -643,7 +651,13 @@ fn check_varied_once(r: &mut Reader, root: &Node, spec: &SweepSpec) {
         .iter()
         .flat_map(|l| l.ranges.iter().map(|(k, _, _)| (k.as_str(), "lhs")));
     for (name, place) in grid.chain(list.into_iter().map(|k| (k, "list"))).chain(lhs) {
-        if let Some((_, first)) = seen.iter().find(|(k, _)| *k == name) {
+        if [RUN_ID, CYCLE, ERROR].contains(&name) {
+            let node = root.get(place).unwrap_or(root);
+            let p = Problem::Conflict(format!(
+                "`{name}` names a column of the table itself; a parameter cannot be called so"
+            ));
+            r.refuse(node, place, p);
+        } else if let Some((_, first)) = seen.iter().find(|(k, _)| *k == name) {
             let node = root.get(place).unwrap_or(root);
             let p = Problem::Conflict(format!(
                 "`{name}` is already given by `{first}`: a parameter is set or varied in one place"

@@ -196,6 +196,11 @@ fn bad_specs_are_refused_at_their_line_and_column_with_the_reason() {
             "model = \"m.bg\"\nt_end = 1\nsolver = \"euler\"\n",
             "`euler` is not one of auto, rk4, dopri5, stiff",
         ),
+        // A parameter named as a column of the table.
+        (
+            "vehicle = \"v.toml\"\n[grid]\ncycle = [1]\n",
+            "sweep.toml:2:1: `grid`: `cycle` names a column of the table itself",
+        ),
         // Not TOML.
         ("model = \n", "sweep.toml:1:"),
     ];
