@@ -1,5 +1,5 @@
 //! Throughput of `run_many` against a serial loop of `run_job` over the
-//! same vehicle runs (the paper's HEV over ECE-15 at eight masses), as a
+//! same vehicle runs (the paper's HEV over UDDS at eight masses), as a
 //! ratio of medians in one run, with the spread.
 //!
 //!     cargo bench -p bondcell-sweep --bench run_many
@@ -11,7 +11,7 @@ use bondcell_sweep::{run_job, run_many, CycleRef, Job, VehicleJob};
 fn jobs() -> Vec<Job> {
     (0..8)
         .map(|k| {
-            let mut v = VehicleJob::new(None, CycleRef::named("ece15"));
+            let mut v = VehicleJob::new(None, CycleRef::named("udds"));
             v.set = vec![format!("vehicle.test_mass={} kg", 1200 + 50 * k)];
             Job::Vehicle(v)
         })
@@ -44,7 +44,7 @@ fn main() {
     };
     let (s, p) = (median(serial.clone()), median(parallel.clone()));
     println!(
-        "8 vehicle runs (ECE-15): serial {s:.3} s ({}), run_many on {threads} threads {p:.3} s ({}): {:.2}x",
+        "8 vehicle runs (UDDS): serial {s:.3} s ({}), run_many on {threads} threads {p:.3} s ({}): {:.2}x",
         spread(&serial),
         spread(&parallel),
         s / p
