@@ -9,12 +9,12 @@
 //! a model read once for all its jobs and compiled once per parameter set.
 //!
 //! A sweep ([`SweepSpec`], TOML or JSON: see [`spec`]) varies a base run
-//! over grids, lists, Latin-hypercube samples and cycles; [`expand`] makes
+//! over grids, lists, Latin-hypercube samples and cycles; [`expand()`] makes
 //! its runs, each with an id that hashes its job; [`run_sweep`] runs
 //! those its table lacks and writes the table ([`Table`]: a row per run,
 //! the parameters beside the kept figures, a failed run with its error)
 //! as CSV and Parquet, each file replaced whole. To run the jobs
-//! elsewhere (another executor), run [`expand`]'s jobs with [`run_many`]
+//! elsewhere (another executor), run [`expand()`]'s jobs with [`run_many`]
 //! in batches, make each result a row with [`result_row`] and the table
 //! with [`assemble`]: the same table as [`run_sweep`]'s.
 //!
