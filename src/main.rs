@@ -26,6 +26,15 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// The speed figures of issue 15, each a ratio measured in turns in
+    /// this run: the HEV on UDDS in process and as a whole process against
+    /// FASTSim 3.1.0's Prius and a hand-written loop; the test cell on UDDS
+    /// (real-time factor, speed error against RK4 at 10 kHz); the README's
+    /// main command (against --baseline BIN); causality and equations of
+    /// 10⁵ elements. Run the release build.
+    ///
+    /// Example: bondcell bench --baseline /tmp/bondcell-old --json
+    Bench(commands::bench::BenchArgs),
     /// Causality report of a model file: strokes per bond, states,
     /// derivative causality with the merged storage, algebraic loops,
     /// conflicts. Exit 0 when sound, 1 for a model problem, 2 for usage.
@@ -342,6 +351,7 @@ fn main() -> ExitCode {
         }
     };
     let outcome = match cli.command {
+        Command::Bench(a) => commands::bench::run(&a),
         Command::Check { file, json } => commands::check::run(&file, json),
         Command::Equations { file, latex, bonds } => commands::equations::run(&file, latex, bonds),
         Command::Simulate(o) => commands::simulate::run(&o),

@@ -129,6 +129,14 @@ fn flag_overrides(a: &CellArgs) -> Result<Vec<String>, Failure> {
     Ok(set)
 }
 
+/// The backend and run settings of the cell run of `cell` by default.
+pub fn default_path(
+    _v: &bondcell_vehicle::VehicleSpec,
+    _cell: &CellSpec,
+) -> (bondcell_sim::Backend, CellOptions) {
+    (bondcell_sim::Backend::Interpreter, CellOptions::default())
+}
+
 /// Run the powertrain on the cell.
 pub fn run(a: &CellArgs) -> Outcome {
     let dt_out = vehicle::positive_seconds("--dt-out", a.dt_out)?;

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod bench;
 pub mod bode;
 pub mod cell;
 pub mod check;

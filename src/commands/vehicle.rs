@@ -78,6 +78,11 @@ pub fn positive_seconds(flag: &str, x: f64) -> Result<f64, Failure> {
     }
 }
 
+/// The backend and run settings `vehicle` uses for `v` by default.
+pub fn default_path(_v: &bondcell_vehicle::VehicleSpec) -> (bondcell_sim::Backend, RunOptions) {
+    (bondcell_sim::Backend::Interpreter, RunOptions::default())
+}
+
 /// Run `vehicle`.
 pub fn run(a: &VehicleArgs) -> Outcome {
     let dt_out = positive_seconds("--dt-out", a.dt_out)?;

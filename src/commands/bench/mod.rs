@@ -1,0 +1,475 @@
+//! `bondcell bench`: the speed figures of issue 15 in one command, each a
+//! ratio of two things measured in turns in the same run (so that a busy
+//! moment of a shared machine slows both), with medians and ranges.
+//!
+//! - the HEV of Table I on UDDS (10 Hz controller) in this process, on the
+//!   path `bondcell vehicle` takes, against FASTSim 3.1.0's Prius on UDDS
+//!   (its `walk` alone, timed by Python), and against a hand-written loop
+//!   of the same equations and controller at the same settings;
+//! - the whole process, `bondcell vehicle --cycle udds`, against
+//!   `python` importing FASTSim and running the Prius once;
+//! - the powertrain on the test cell over UDDS at 1 kHz on the path
+//!   `bondcell cell` takes: real-time factor, and the largest speed
+//!   difference to a reference run of the same cell with RK4 at 10 kHz;
+//! - the README's main command (`cell --cycle udds --out DIR`, outputs
+//!   included) as a whole process, against `--baseline BIN` (another
+//!   build, e.g. the previous commit's) when given;
+//! - causality and equations of a generated chain of 10⁵ elements, read
+//!   from model text.
+
+mod hand;
+mod stats;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+use bondcell_cell::{CellModel, CellOptions};
+use bondcell_cycles::{DriveCycle, StandardCycle};
+use bondcell_pyenv::Peer;
+use bondcell_sim::Method;
+use bondcell_spec::{CellSpec, VehicleSpec};
+use bondcell_vehicle::{RunOptions, VehicleModel};
+use serde_json::{json, Value};
+
+use crate::commands::{cell, vehicle};
+use crate::exit::{Failure, Outcome, Status};
+use stats::{finite, Timings};
+
+/// FASTSim, pinned as the vehicle crate's tests pin it.
+const FASTSIM: Peer = Peer {
+    package: "fastsim",
+    module: "fastsim",
+    version: "3.1.0",
+    skip_env: "BONDCELL_SKIP_FASTSIM",
+    venv_env: "BONDCELL_FASTSIM_VENV",
+};
+
+/// The Prius run FASTSim makes, as a script.
+const PRIUS_SCRIPT: &str = include_str!("fastsim_prius.py");
+
+/// Elements of the generated chain whose causality and equations are timed.
+const CHAIN_ELEMENTS: usize = 100_000;
+
+/// Flags of `bench`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Rounds of each measurement (taken in turns; medians reported).
+    #[arg(long, default_value_t = 5)]
+    pub rounds: usize,
+    /// Another `bondcell` binary (e.g. the previous commit's build) to time
+    /// the README's main command against.
+    #[arg(long, value_name = "BIN")]
+    pub baseline: Option<PathBuf>,
+    /// Leave FASTSim out (otherwise it is installed into a venv under the
+    /// target directory on first use, and left out with a message when
+    /// that fails).
+    #[arg(long)]
+    pub no_peer: bool,
+    /// The figures as JSON on standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Time one call (ms).
+fn ms<T>(f: impl FnOnce() -> T) -> (f64, T) {
+    let s = Instant::now();
+    let out = f();
+    (s.elapsed().as_secs_f64() * 1e3, out)
+}
+
+/// Why a bench step failed, as a model problem of the command.
+fn failed(what: &str) -> impl Fn(String) -> Failure + '_ {
+    move |e| Failure::model(format!("bondcell bench: {what}: {e}"))
+}
+
+/// A process run to its end, its standard output kept (ms, stdout).
+fn time_process(cmd: &mut Command, what: &str) -> Result<(f64, String), Failure> {
+    let (t, out) = ms(|| cmd.stderr(Stdio::null()).stdin(Stdio::null()).output());
+    let out = out.map_err(|e| Failure::usage(format!("bondcell bench: cannot run {what}: {e}")))?;
+    if !out.status.success() {
+        return Err(Failure::model(format!(
+            "bondcell bench: {what} failed ({})",
+            out.status
+        )));
+    }
+    Ok((t, String::from_utf8_lossy(&out.stdout).into_owned()))
+}
+
+/// The FASTSim venv's interpreter, or why there is none.
+fn peer_python(a: &BenchArgs) -> Result<PathBuf, String> {
+    if a.no_peer {
+        return Err("left out (--no-peer)".into());
+    }
+    if std::env::var(FASTSIM.skip_env).is_ok_and(|v| v == "1") {
+        return Err(format!("left out ({}=1)", FASTSIM.skip_env));
+    }
+    FASTSIM.ensure().map(|e| e.python)
+}
+
+/// One FASTSim process: its wall time (ms) and its run's time (ms).
+fn fastsim_round(python: &Path, script: &Path) -> Result<(f64, f64), Failure> {
+    let (wall, out) = time_process(
+        Command::new(python).arg(script),
+        "FASTSim's Prius on UDDS",
+    )?;
+    let line = out.lines().last().unwrap_or_default();
+    let mut f = line.split(',').map(|x| x.trim().parse::<f64>());
+    match (f.next(), f.next()) {
+        (Some(Ok(walk)), Some(Ok(dist))) if dist > 1e4 => Ok((wall, walk * 1e3)),
+        _ => Err(Failure::model(format!(
+            "bondcell bench: FASTSim's script printed `{line}`, not its run time and a UDDS distance"
+        ))),
+    }
+}
+
+/// What the rounds measured.
+#[derive(Default)]
+struct Rounds {
+    vehicle: Timings,
+    hand: Timings,
+    fastsim_walk: Timings,
+    fastsim_process: Timings,
+    vehicle_process: Timings,
+    cell: Timings,
+    readme: Timings,
+    readme_baseline: Timings,
+}
+
+/// Everything the rounds run, prepared once.
+struct Setup {
+    spec: VehicleSpec,
+    cell: CellSpec,
+    cycle: DriveCycle,
+    model: VehicleModel,
+    road: RunOptions,
+    car: hand::Car,
+    cell_model: CellModel,
+    cell_options: CellOptions,
+    peer: Result<(PathBuf, PathBuf), String>,
+    exe: PathBuf,
+    out_dir: PathBuf,
+}
+
+fn setup(a: &BenchArgs, tmp: &Path) -> Result<Setup, Failure> {
+    let spec = bondcell_spec::paper_hev();
+    let cell_spec = bondcell_spec::paper_cell();
+    let cycle = StandardCycle::Udds.load();
+    let (backend, road) = vehicle::default_path(&spec);
+    let model = VehicleModel::with_backend(&spec, backend)
+        .map_err(|e| failed("the vehicle model")(e.to_string()))?;
+    let car = hand::Car::of(&spec).map_err(|e| failed("the hand-written loop")(e.into()))?;
+    let (cell_backend, cell_options) = cell::default_path(&spec, &cell_spec);
+    let cell_model = CellModel::new(&spec, &cell_spec, cell_backend)
+        .map_err(|e| failed("the cell model")(e.to_string()))?;
+    let peer = peer_python(a).and_then(|python| {
+        let script = tmp.join("fastsim_prius.py");
+        std::fs::write(&script, PRIUS_SCRIPT)
+            .map(|()| (python, script))
+            .map_err(|e| format!("cannot write its script: {e}"))
+    });
+    let exe = std::env::current_exe()
+        .map_err(|e| Failure::usage(format!("bondcell bench: where am I? {e}")))?;
+    Ok(Setup {
+        spec,
+        cell: cell_spec,
+        cycle,
+        model,
+        road,
+        car,
+        cell_model,
+        cell_options,
+        peer,
+        exe,
+        out_dir: tmp.join("out"),
+    })
+}
+
+/// The hand-written loop and the model agree (same equations, same
+/// controller, same settings), or the ratio would mean nothing.
+fn check_hand_loop(s: &Setup) -> Result<(), Failure> {
+    let rk4 = RunOptions {
+        dt_out: 1.0,
+        method: Method::Rk4 {
+            h: s.spec.control.period,
+        },
+    };
+    let run = s
+        .model
+        .run(&s.cycle, &rk4)
+        .map_err(|e| failed("the vehicle run")(e.to_string()))?;
+    let x = hand::by_hand(&s.spec, &s.car, &s.model, &s.cycle)
+        .map_err(|e| failed("the hand-written loop")(e.to_string()))?;
+    let last = run.trace.rows.last().cloned().unwrap_or_default();
+    for (name, b) in hand::STATE_NAMES.iter().zip(x) {
+        let a = run
+            .trace
+            .names
+            .iter()
+            .position(|n| n == name)
+            .and_then(|j| last.get(j).copied())
+            .unwrap_or(f64::NAN);
+        if !((a - b).abs() <= 1e-6 * b.abs().max(1.0)) {
+            return Err(Failure::model(format!(
+                "bondcell bench: the hand-written loop and the model disagree on {name}: {b} vs {a}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// One round of everything, in turns.
+fn round(s: &Setup, a: &BenchArgs, r: &mut Rounds) -> Result<(), Failure> {
+    let (t, run) = ms(|| s.model.run(&s.cycle, &s.road));
+    run.map_err(|e| failed("the vehicle run")(e.to_string()))?;
+    r.vehicle.0.push(t);
+    let (t, x) = ms(|| hand::by_hand(&s.spec, &s.car, &s.model, &s.cycle));
+    std::hint::black_box(x.map_err(|e| failed("the hand-written loop")(e.to_string()))?);
+    r.hand.0.push(t);
+    if let Ok((python, script)) = &s.peer {
+        let (wall, walk) = fastsim_round(python, script)?;
+        r.fastsim_process.0.push(wall);
+        r.fastsim_walk.0.push(walk);
+    }
+    let (t, _) = time_process(
+        Command::new(&s.exe).args(["vehicle", "--cycle", "udds"]),
+        "bondcell vehicle --cycle udds",
+    )?;
+    r.vehicle_process.0.push(t);
+    let (t, run) = ms(|| s.cell_model.run(&s.cycle, &s.cell_options));
+    run.map_err(|e| failed("the cell run")(e.to_string()))?;
+    r.cell.0.push(t);
+    let readme = |bin: &Path| {
+        time_process(
+            Command::new(bin)
+                .args(["cell", "--cycle", "udds", "--out"])
+                .arg(&s.out_dir),
+            "the README's main command",
+        )
+        .map(|(t, _)| t)
+    };
+    r.readme.0.push(readme(&s.exe)?);
+    if let Some(b) = &a.baseline {
+        r.readme_baseline.0.push(readme(b)?);
+    }
+    Ok(())
+}
+
+/// The cell run's largest speed difference (km/h) to the same cell with
+/// RK4 at 10 kHz (the controllers at their own rates).
+fn cell_speed_error(s: &Setup) -> Result<f64, Failure> {
+    let fine = CellOptions {
+        vehicle: RunOptions {
+            method: Method::Rk4 {
+                h: s.cell.period() / 10.0,
+            },
+            ..s.cell_options.vehicle.clone()
+        },
+    };
+    // The reference natively when it can be (the same bits as the
+    // interpreter's, ten times sooner).
+    let native = CellModel::new(
+        &s.spec,
+        &s.cell,
+        bondcell_sim::Backend::Native(Default::default()),
+    )
+    .map_err(|e| failed("the cell model")(e.to_string()))?;
+    let go = |m: &CellModel, o: &CellOptions| {
+        m.run(&s.cycle, o)
+            .map_err(|e| failed("the cell run")(e.to_string()))
+    };
+    let (run, reference) = (go(&s.cell_model, &s.cell_options)?, go(&native, &fine)?);
+    Ok(max_speed_difference(&run.trace, &reference.trace))
+}
+
+/// Largest |Δv| (km/h) between two traces' `v_vehicle` at their common
+/// output times (NaN when either lacks it).
+fn max_speed_difference(a: &bondcell_sim::Trace, b: &bondcell_sim::Trace) -> f64 {
+    match (a.column("v_vehicle"), b.column("v_vehicle")) {
+        (Some(x), Some(y)) if x.len() == y.len() && !x.is_empty() => x
+            .iter()
+            .zip(&y)
+            .map(|(p, q)| ((p - q) * 3.6).abs())
+            .fold(0.0, f64::max),
+        _ => f64::NAN,
+    }
+}
+
+/// Model text of a chain of about `n` elements (as `bondcell-models`'
+/// `chain`): a source, then cells of a mass and a damper on a 1-junction
+/// joined through a spring's 0-junction to the next.
+fn chain_text(n: usize) -> String {
+    use std::fmt::Write;
+    let cells = (n.saturating_sub(3) / 5).max(1);
+    let mut s = String::from("param m = 1\nparam c = 0.5\nparam d = 0.1\nSe F = 1\n");
+    let mut prev = "F".to_string();
+    for i in 0..cells {
+        let _ = write!(
+            s,
+            "1 v{i}\nI M{i} = m\nR D{i} = d\n0 s{i}\nC K{i} = c\nbond {prev} -> v{i} -> M{i}, D{i}, s{i}\nbond s{i} -> K{i}\n"
+        );
+        prev = format!("s{i}");
+    }
+    let _ = write!(s, "1 end\nI Mend = m\nbond {prev} -> end -> Mend\n");
+    s
+}
+
+/// Seconds to read, assign causality to and derive the equations of a
+/// chain of `n` elements (median of `rounds`), or why it failed.
+fn equations_seconds(n: usize, rounds: usize) -> Result<Timings, String> {
+    let text = chain_text(n);
+    let mut t = Timings::default();
+    for _ in 0..rounds.max(1) {
+        let (ms, sys) = ms(|| {
+            let model = bondcell_lang::load("chain.bg", &text).map_err(|d| {
+                d.first()
+                    .map_or_else(String::new, |d| d.message.clone())
+            })?;
+            bondcell_equations::derive(&model.graph).map_err(|e| e.to_string())
+        });
+        std::hint::black_box(sys?);
+        t.0.push(ms / 1e3);
+    }
+    Ok(t)
+}
+
+/// Run the bench.
+pub fn run(a: &BenchArgs) -> Outcome {
+    if a.rounds == 0 {
+        return Err(Failure::usage("bondcell bench: --rounds must be at least 1"));
+    }
+    let tmp = std::env::temp_dir().join(format!("bondcell-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).map_err(|e| {
+        Failure::usage(format!("bondcell bench: cannot create `{}`: {e}", tmp.display()))
+    })?;
+    let result = bench(a, &tmp);
+    let _ = std::fs::remove_dir_all(&tmp);
+    let report = result?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default());
+    }
+    Ok(Status::Ok)
+}
+
+fn bench(a: &BenchArgs, tmp: &Path) -> Result<Value, Failure> {
+    let s = setup(a, tmp)?;
+    check_hand_loop(&s)?;
+    if let Err(why) = &s.peer {
+        eprintln!("bondcell bench: FASTSim {} not compared: {why}", FASTSIM.version);
+    }
+    let speed_error = cell_speed_error(&s)?;
+    let mut r = Rounds::default();
+    for k in 0..a.rounds {
+        if !a.json {
+            eprintln!("round {}/{}", k + 1, a.rounds);
+        }
+        round(&s, a, &mut r)?;
+    }
+    let equations = equations_seconds(CHAIN_ELEMENTS, 3.min(a.rounds));
+    let report = report(&s, a, &r, speed_error, &equations);
+    if !a.json {
+        print_report(&s, &r, speed_error, &equations);
+    }
+    Ok(report)
+}
+
+/// `x×` of a paired ratio, or a dash when not measured.
+fn times(t: &Timings) -> String {
+    if t.0.is_empty() {
+        "—".into()
+    } else {
+        format!("{}×", t.text(2))
+    }
+}
+
+fn print_report(s: &Setup, r: &Rounds, speed_error: f64, eq: &Result<Timings, String>) {
+    let sim_s = s.cycle.duration_s();
+    let rt = |t: &Timings| Timings(t.0.iter().map(|ms| sim_s / ms * 1e3).collect());
+    println!(
+        "bondcell bench: medians (min–max) of {} rounds taken in turns",
+        r.vehicle.0.len()
+    );
+    println!("UDDS, HEV of Table I, 10 Hz controller ({}):", path_text(&s.road.method, s.model.plant()));
+    println!("  in-process run:               {} ms", r.vehicle.text(2));
+    println!("  hand-written loop:            {} ms", r.hand.text(2));
+    println!("  model / hand-written:         {}", times(&r.vehicle.ratio_to(&r.hand)));
+    println!("  FASTSim Prius walk:           {} ms", r.fastsim_walk.text(1));
+    println!("  FASTSim / model, in process:  {}", times(&r.fastsim_walk.ratio_to(&r.vehicle)));
+    println!("  whole process, bondcell:      {} ms", r.vehicle_process.text(1));
+    println!("  whole process, python+FASTSim:{} ms", r.fastsim_process.text(1));
+    println!("  FASTSim / bondcell, process:  {}", times(&r.fastsim_process.ratio_to(&r.vehicle_process)));
+    println!(
+        "Test cell on UDDS, cell controller at 1 kHz ({}):",
+        path_text(&s.cell_options.vehicle.method, s.cell_model.plant())
+    );
+    println!("  cell run:                     {} ms", r.cell.text(1));
+    println!("  real-time factor:             {}×", rt(&r.cell).text(0));
+    println!("  max speed error vs RK4 10 kHz: {speed_error:.2e} km/h");
+    println!("  README command (process):     {} ms", r.readme.text(0));
+    if !r.readme_baseline.0.is_empty() {
+        println!("  README command, baseline:     {} ms", r.readme_baseline.text(0));
+        println!("  baseline / this build:        {}", times(&r.readme_baseline.ratio_to(&r.readme)));
+    }
+    match eq {
+        Ok(t) => println!("Causality + equations, chain of {CHAIN_ELEMENTS} elements from model text: {} s", t.text(2)),
+        Err(e) => println!("Causality + equations, chain of {CHAIN_ELEMENTS} elements: failed: {e}"),
+    }
+}
+
+/// "rk4 h = 0.1 s, native" and the like.
+fn path_text(m: &Method, plant: &bondcell_sim::Plant) -> String {
+    let backend = if plant.is_native() { "native" } else { "interpreter" };
+    match m {
+        Method::Rk4 { h } => format!("rk4, h = {h} s, {backend}"),
+        Method::Dopri5 { rtol, .. } | Method::Stiff { rtol, .. } => {
+            format!("{}, rtol {rtol:e}, {backend}", m.name())
+        }
+    }
+}
+
+fn report(
+    s: &Setup,
+    a: &BenchArgs,
+    r: &Rounds,
+    speed_error: f64,
+    eq: &Result<Timings, String>,
+) -> Value {
+    let sim_s = s.cycle.duration_s();
+    let rt = Timings(r.cell.0.iter().map(|ms| sim_s / ms * 1e3).collect());
+    json!({
+        "rounds": a.rounds,
+        "vehicle_udds": {
+            "path": path_text(&s.road.method, s.model.plant()),
+            "run_ms": r.vehicle.json(),
+            "hand_written_ms": r.hand.json(),
+            "model_over_hand_written": r.vehicle.ratio_to(&r.hand).json(),
+            "fastsim": match &s.peer {
+                Ok(_) => json!({
+                    "version": FASTSIM.version,
+                    "walk_ms": r.fastsim_walk.json(),
+                    "process_ms": r.fastsim_process.json(),
+                    "in_process_speedup": r.fastsim_walk.ratio_to(&r.vehicle).json(),
+                    "process_speedup": r.fastsim_process.ratio_to(&r.vehicle_process).json(),
+                }),
+                Err(why) => json!({ "skipped": why }),
+            },
+            "process_ms": r.vehicle_process.json(),
+        },
+        "cell_udds": {
+            "path": path_text(&s.cell_options.vehicle.method, s.cell_model.plant()),
+            "run_ms": r.cell.json(),
+            "real_time_factor": rt.json(),
+            "max_speed_error_vs_rk4_10khz_kmh": finite(speed_error),
+            "readme_command_ms": r.readme.json(),
+            "baseline": a.baseline.as_ref().map(|b| json!({
+                "binary": b.display().to_string(),
+                "readme_command_ms": r.readme_baseline.json(),
+                "speedup": r.readme_baseline.ratio_to(&r.readme).json(),
+            })),
+        },
+        "equations": match eq {
+            Ok(t) => json!({ "elements": CHAIN_ELEMENTS, "seconds": t.json() }),
+            Err(e) => json!({ "elements": CHAIN_ELEMENTS, "failed": e }),
+        },
+    })
+}
