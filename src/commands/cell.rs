@@ -3,18 +3,17 @@
 
 use std::path::{Path, PathBuf};
 
-use bondcell_cell::{
-    cell_for_law, derive_law, road_for_law, run_on_cell, CellOptions, CellRun, LimitReport,
-};
+use bondcell_cell::{cell_for_law, derive_law, road_for_law, CellRun, LimitReport};
 use bondcell_cellctl::Fault;
 use bondcell_expr::Notation;
 use bondcell_plot::{Figure, Panel};
 use bondcell_spec::{CellSpec, EmulationMode, TorqueReading};
-use bondcell_sweep::summary::{cell_json_warned, mode_text, unstable_region};
-use bondcell_vehicle::RunOptions;
+use bondcell_sweep::drive_cell;
+use bondcell_sweep::summary::{mode_text, unstable_region};
 use serde_json::json;
 
 use crate::commands::data::{self, DataArgs};
+use crate::commands::path::{self, PathArgs};
 use crate::commands::{cycle, vehicle};
 use crate::exit::{Failure, Outcome, Status};
 use crate::output::OutputSet;
@@ -73,6 +72,9 @@ pub struct CellArgs {
     /// JSON summary on standard output.
     #[arg(long)]
     pub json: bool,
+    /// Solver and backend (of the road run and the cell run).
+    #[command(flatten)]
+    pub path: PathArgs,
 }
 
 /// `KP,KI`.
@@ -129,14 +131,6 @@ fn flag_overrides(a: &CellArgs) -> Result<Vec<String>, Failure> {
     Ok(set)
 }
 
-/// The backend and run settings of the cell run of `cell` by default.
-pub fn default_path(
-    _v: &bondcell_vehicle::VehicleSpec,
-    _cell: &CellSpec,
-) -> (bondcell_sim::Backend, CellOptions) {
-    (bondcell_sim::Backend::Interpreter, CellOptions::default())
-}
-
 /// Run the powertrain on the cell.
 pub fn run(a: &CellArgs) -> Outcome {
     let dt_out = vehicle::positive_seconds("--dt-out", a.dt_out)?;
@@ -146,22 +140,18 @@ pub fn run(a: &CellArgs) -> Outcome {
     let vehicle = data::vehicle(a.data.vehicle.as_deref(), &vset)?.spec;
     let cell = data::cell(a.cell.as_deref(), &cset)?.spec;
     let c = cycle::resolve(&a.cycle, a.unit)?;
-    let options = CellOptions {
-        vehicle: RunOptions {
-            dt_out,
-            ..RunOptions::default()
-        },
-    };
+    let choice = a.path.choice("cell")?;
     // Computed once, for standard error and the summary: a stability map.
     let warning = unstable_region(&cell);
     if let Some(w) = &warning {
         eprintln!("bondcell cell: {w}");
     }
-    let run = run_on_cell(&vehicle, &cell, &c, &options)
+    let drive = drive_cell(&vehicle, &cell, &c, dt_out, &choice)
         .map_err(|e| Failure::model(format!("bondcell cell: {e}")))?;
-    let summary = cell_json_warned(&run, &cell, warning);
+    let summary = drive.summary(&cell, warning);
+    let run = &drive.run;
     if let Some(dir) = &a.out {
-        write_outputs(dir, &run, &cell, c.name(), &summary)?;
+        write_outputs(dir, run, &cell, c.name(), &summary)?;
     }
     if a.json {
         println!(
@@ -169,7 +159,9 @@ pub fn run(a: &CellArgs) -> Outcome {
             serde_json::to_string_pretty(&summary).unwrap_or_default()
         );
     } else {
-        print_summary(&run, &cell, c.name());
+        print_summary(run, &cell, c.name());
+        path::print("road run", &drive.road);
+        path::print("cell run", &drive.cell);
     }
     Ok(Status::Ok)
 }

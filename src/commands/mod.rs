@@ -13,6 +13,7 @@ pub mod export;
 pub mod figure;
 pub mod linearize;
 pub mod paper;
+pub mod path;
 pub mod render;
 pub mod simulate;
 pub mod sweep;

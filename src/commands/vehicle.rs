@@ -3,14 +3,12 @@
 
 use std::path::PathBuf;
 
-use bondcell_sweep::summary::{vehicle_json, with_balance};
-use bondcell_vehicle::{
-    run_charge_balanced, run_cycle, RunOptions, SocBalance, Summary, VehicleModel,
-    BALANCE_TOLERANCE,
-};
+use bondcell_sweep::{drive_road, road_model, JobError};
+use bondcell_vehicle::{SocBalance, Summary, BALANCE_TOLERANCE};
 
 use crate::commands::cycle;
 use crate::commands::data::{self, DataArgs};
+use crate::commands::path::{self, PathArgs};
 use crate::exit::{Failure, Outcome, Status};
 use crate::output::OutputSet;
 
@@ -44,6 +42,9 @@ pub struct VehicleArgs {
     /// as FASTSim does), so that the fuel figure needs no correction.
     #[arg(long)]
     pub balance_soc: bool,
+    /// Solver and backend.
+    #[command(flatten)]
+    pub path: PathArgs,
 }
 
 /// Flags of `vehicle show`.
@@ -78,11 +79,6 @@ pub fn positive_seconds(flag: &str, x: f64) -> Result<f64, Failure> {
     }
 }
 
-/// The backend and run settings `vehicle` uses for `v` by default.
-pub fn default_path(_v: &bondcell_vehicle::VehicleSpec) -> (bondcell_sim::Backend, RunOptions) {
-    (bondcell_sim::Backend::Interpreter, RunOptions::default())
-}
-
 /// Run `vehicle`.
 pub fn run(a: &VehicleArgs) -> Outcome {
     let dt_out = positive_seconds("--dt-out", a.dt_out)?;
@@ -101,24 +97,16 @@ pub fn run(a: &VehicleArgs) -> Outcome {
     }
     let vehicle = data::vehicle(a.data.vehicle.as_deref(), &vset)?.spec;
     let c = cycle::resolve(&a.cycle, a.unit)?;
-    let options = RunOptions {
-        dt_out,
-        ..RunOptions::default()
-    };
-    let failed =
-        |e: bondcell_vehicle::VehicleError| Failure::model(format!("bondcell vehicle: {e}"));
-    let (run, balance) = if a.balance_soc {
-        if vehicle.battery.is_none() || vehicle.engine.fuel.is_none() {
-            return Err(Failure::usage(
-                "bondcell vehicle: --balance-soc balances a hybrid's battery against its fuel; this vehicle has no battery or no fuel model".to_string(),
-            ));
-        }
-        let model = VehicleModel::new(&vehicle).map_err(failed)?;
-        let (run, b) = run_charge_balanced(&model, &c, &options).map_err(failed)?;
-        (run, Some(b))
-    } else {
-        (run_cycle(&vehicle, &c, &options).map_err(failed)?, None)
-    };
+    let choice = a.path.choice("vehicle")?;
+    if a.balance_soc && (vehicle.battery.is_none() || vehicle.engine.fuel.is_none()) {
+        return Err(Failure::usage(
+            "bondcell vehicle: --balance-soc balances a hybrid's battery against its fuel; this vehicle has no battery or no fuel model".to_string(),
+        ));
+    }
+    let failed = |e: JobError| Failure::model(format!("bondcell vehicle: {e}"));
+    let model = road_model(&vehicle, &choice).map_err(failed)?;
+    let road = drive_road(&model, &c, dt_out, a.balance_soc, &choice).map_err(failed)?;
+    let run = &road.run;
     if let Some(path) = &a.out {
         let mut set = OutputSet::new();
         set.add(path, run.to_csv());
@@ -127,13 +115,13 @@ pub fn run(a: &VehicleArgs) -> Outcome {
     if a.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&with_balance(vehicle_json(&run.summary), balance))
-                .unwrap_or_default()
+            serde_json::to_string_pretty(&road.summary()).unwrap_or_default()
         );
     } else {
         print_summary(&run.summary);
-        if let Some(b) = balance {
-            print_balance(&b);
+        path::print("path", &road.ran);
+        if let Some(b) = &road.balance {
+            print_balance(b);
         }
     }
     Ok(Status::Ok)

@@ -445,8 +445,8 @@ impl CellModel {
 }
 
 /// The powertrain's states at the start on the cell: the battery and the
-/// engine as on the road (no car: its state is the cell rotor's).
-fn initial_state_on_cell(vehicle: &VehicleSpec, plant: &Plant) -> Result<Vec<f64>, CellError> {
+/// engine as on the road (no car: its state is the cell rotor's, at rest).
+pub fn initial_state_on_cell(vehicle: &VehicleSpec, plant: &Plant) -> Result<Vec<f64>, CellError> {
     match initial_state(vehicle, plant, 0.0) {
         Ok(x) => Ok(x),
         // No `car.p` on the cell: set the others by hand.
@@ -475,8 +475,29 @@ pub fn run_on_cell(
     cycle: &DriveCycle,
     options: &CellOptions,
 ) -> Result<CellRun, CellError> {
-    let road = run_cycle(vehicle, cycle, &options.vehicle)?;
     let model = CellModel::new(vehicle, cell, bondcell_sim::Backend::Interpreter)?;
+    let road = run_cycle(vehicle, cycle, &options.vehicle)?;
+    finish_on_cell(&model, cell, cycle, options, road)
+}
+
+/// [`run_on_cell`] on a compiled `model` (of its backend), against a road
+/// run made by the caller (its own backend and settings).
+pub fn run_compiled_on_cell(
+    model: &CellModel,
+    cycle: &DriveCycle,
+    options: &CellOptions,
+    road: VehicleRun,
+) -> Result<CellRun, CellError> {
+    finish_on_cell(model, &model.cell, cycle, options, road)
+}
+
+fn finish_on_cell(
+    model: &CellModel,
+    cell: &CellSpec,
+    cycle: &DriveCycle,
+    options: &CellOptions,
+    road: VehicleRun,
+) -> Result<CellRun, CellError> {
     let CellOnly {
         trace,
         decisions,

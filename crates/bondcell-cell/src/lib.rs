@@ -8,9 +8,9 @@ mod derive;
 mod models;
 
 pub use coupled::{
-    cell_energy, cell_meters, compare, controller_config, grid_efficiency, road_target,
-    run_on_cell, CellEnergy, CellError, CellModel, CellOnly, CellOptions, CellRun, Comparison,
-    GridPath, LimitReport, SpeedSensor,
+    cell_energy, cell_meters, compare, controller_config, grid_efficiency, initial_state_on_cell,
+    road_target, run_compiled_on_cell, run_on_cell, CellEnergy, CellError, CellModel, CellOnly,
+    CellOptions, CellRun, Comparison, GridPath, LimitReport, SpeedSensor,
 };
 pub use derive::{derive_law, ControlLaw, DeriveError};
 pub use models::{add_cell, cell_for_law, powertrain_on_cell, road_for_law, LOSS_FADE_SPEED};

@@ -4,15 +4,16 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use bondcell_cell::{run_on_cell, CellOptions};
 use bondcell_spec::{CellSpec, VehicleSpec};
-use bondcell_vehicle::{run_charge_balanced, RunOptions, VehicleModel};
+use bondcell_vehicle::VehicleModel;
 
 use crate::cycle::CycleRef;
 use crate::error::JobError;
 use crate::model_run::{self, ModelJob};
+use crate::path::PathChoice;
+use crate::runs;
 use crate::shared::Shared;
-use crate::summary::{self, Summary};
+use crate::summary::Summary;
 
 /// The record interval of vehicle and cell runs unless given (s), as the
 /// command line's `--dt-out`.
@@ -33,6 +34,9 @@ pub struct VehicleJob {
     /// Iterate a hybrid's start charge until the run ends where it began
     /// (`--balance-soc`).
     pub balance_soc: bool,
+    /// Solver and backend (`--solver`, `--step`, `--backend`,
+    /// `--check-accuracy`).
+    pub path: PathChoice,
 }
 
 impl VehicleJob {
@@ -44,6 +48,7 @@ impl VehicleJob {
             cycle,
             dt_out: DEFAULT_DT_OUT,
             balance_soc: false,
+            path: PathChoice::default(),
         }
     }
 }
@@ -63,6 +68,8 @@ pub struct CellJob {
     pub cycle: CycleRef,
     /// Record interval (s).
     pub dt_out: f64,
+    /// Solver and backend of the road and the cell run.
+    pub path: PathChoice,
 }
 
 impl CellJob {
@@ -75,6 +82,7 @@ impl CellJob {
             set: Vec::new(),
             cycle,
             dt_out: DEFAULT_DT_OUT,
+            path: PathChoice::default(),
         }
     }
 }
@@ -130,17 +138,6 @@ pub fn load_cell(file: Option<&std::path::Path>, set: &[&str]) -> Result<CellSpe
     .map_err(JobError::Spec)
 }
 
-/// A positive record interval, or the setting refused.
-fn positive_dt_out(dt_out: f64) -> Result<f64, JobError> {
-    if dt_out.is_finite() && dt_out > 0.0 {
-        Ok(dt_out)
-    } else {
-        Err(JobError::setting(format!(
-            "--dt-out must be a positive number of seconds, not {dt_out}"
-        )))
-    }
-}
-
 /// The vehicle of a road job, checked: no cell parameter among its
 /// overrides, and `balance_soc` only for a hybrid with a fuel model.
 pub(crate) fn road_vehicle(job: &VehicleJob) -> Result<VehicleSpec, JobError> {
@@ -161,43 +158,20 @@ pub(crate) fn road_vehicle(job: &VehicleJob) -> Result<VehicleSpec, JobError> {
 
 /// Run a road job on a compiled vehicle model (of [`road_vehicle`]).
 pub(crate) fn run_vehicle(job: &VehicleJob, model: &VehicleModel) -> Result<Summary, JobError> {
-    let options = RunOptions {
-        dt_out: positive_dt_out(job.dt_out)?,
-        ..RunOptions::default()
-    };
     let cycle = job.cycle.load()?;
-    let failed = |e: bondcell_vehicle::VehicleError| JobError::Run(e.to_string());
-    let (run, balance) = if job.balance_soc {
-        let (run, b) = run_charge_balanced(model, &cycle, &options).map_err(failed)?;
-        (run, Some(b))
-    } else {
-        (model.run(&cycle, &options).map_err(failed)?, None)
-    };
-    Ok(Summary::new(summary::with_balance(
-        summary::vehicle_json(&run.summary),
-        balance,
-    )))
+    let run = runs::drive_road(model, &cycle, job.dt_out, job.balance_soc, &job.path)?;
+    Ok(Summary::new(run.summary()))
 }
 
 /// Run a cell job, its stability warning from `shared`.
 pub(crate) fn run_cell(job: &CellJob, shared: &Shared) -> Result<Summary, JobError> {
-    let dt_out = positive_dt_out(job.dt_out)?;
     let (vset, cset) = split_overrides(&job.set);
     let vehicle = load_vehicle(job.vehicle.as_deref(), &vset)?;
     let cell = load_cell(job.cell.as_deref(), &cset)?;
     let cycle = job.cycle.load()?;
-    let options = CellOptions {
-        vehicle: RunOptions {
-            dt_out,
-            ..RunOptions::default()
-        },
-    };
-    let run =
-        run_on_cell(&vehicle, &cell, &cycle, &options).map_err(|e| JobError::Run(e.to_string()))?;
+    let drive = runs::drive_cell(&vehicle, &cell, &cycle, job.dt_out, &job.path)?;
     let warning = shared.stability_warning(&cell);
-    Ok(Summary::new(summary::cell_json_warned(
-        &run, &cell, warning,
-    )))
+    Ok(Summary::new(drive.summary(&cell, warning)))
 }
 
 /// Run a model job on shared compilations.

@@ -46,6 +46,8 @@ mod error;
 pub mod expand;
 mod job;
 pub mod model_run;
+pub mod path;
+pub mod runs;
 mod shared;
 pub mod spec;
 pub mod summary;
@@ -59,6 +61,10 @@ pub use job::{
     load_cell, load_vehicle, run_job, split_overrides, CellJob, Job, VehicleJob, DEFAULT_DT_OUT,
 };
 pub use model_run::{ModelJob, ModelSource, Solver};
+pub use path::{Evaluation, Integrator, PathChoice, RunPath};
+pub use runs::{
+    cell_model_and_path, drive_cell, drive_road, road_model, road_path, CellDrive, Ran, RoadRun,
+};
 pub use shared::{run_many, run_many_with};
 pub use spec::{ParamValue, SweepSpec};
 pub use summary::Summary;

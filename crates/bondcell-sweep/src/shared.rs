@@ -17,6 +17,7 @@ use rayon::prelude::*;
 use crate::error::JobError;
 use crate::job::{self, Job};
 use crate::model_run::{self, LoadedModel, ModelJob, ModelSource};
+use crate::path::Evaluation;
 use crate::summary::Summary;
 
 /// A result made once and handed to every job that asks for it.
@@ -97,8 +98,8 @@ impl PlantKey {
     }
 }
 
-/// A road vehicle is the same for the same file and overrides.
-type VehicleKey = (Option<PathBuf>, Vec<String>);
+/// A road vehicle is the same for the same file, overrides and backend.
+type VehicleKey = (Option<PathBuf>, Vec<String>, Evaluation);
 
 /// What the jobs of one batch share.
 #[derive(Default)]
@@ -131,7 +132,7 @@ impl Shared {
             models: Memo::counted(count(models.clone().map(|m| m.model.clone()))),
             plants: Memo::counted(count(models.map(PlantKey::of))),
             vehicles: Memo::counted(count(jobs.iter().filter_map(|j| match j {
-                Job::Vehicle(v) => Some((v.vehicle.clone(), v.set.clone())),
+                Job::Vehicle(v) => Some((v.vehicle.clone(), v.set.clone(), v.path.evaluation)),
                 _ => None,
             }))),
             stability: Mutex::default(),
@@ -169,10 +170,10 @@ impl Shared {
         match j {
             Job::Model(m) => job::run_model(m, self),
             Job::Vehicle(v) => {
-                let key = (v.vehicle.clone(), v.set.clone());
+                let key = (v.vehicle.clone(), v.set.clone(), v.path.evaluation);
                 let model = self.vehicles.get(&key, || {
                     let spec = job::road_vehicle(v)?;
-                    VehicleModel::new(&spec).map_err(|e| JobError::Run(e.to_string()))
+                    crate::runs::road_model(&spec, &v.path)
                 })?;
                 job::run_vehicle(v, &model)
             }

@@ -146,7 +146,7 @@ pub fn mode_text(mode: &EmulationMode, cell: &CellSpec) -> String {
 /// It reads only `cell.rate`, `cell.mode` and `cell.torque`
 /// ([`stability_key`]).
 pub fn unstable_region(cell: &CellSpec) -> Option<String> {
-    use bondcell_cell::extended::{analyse, log_space, MapConfig, Variant, VirtualGains};
+    use bondcell_cell::extended::{log_space, point_loop, MapConfig, Variant, VirtualGains};
     let mut config = MapConfig::table_ii(0.5);
     config.stiffness = log_space(1e2, 1e6, 17);
     config.rates = vec![cell.rate];
@@ -175,12 +175,16 @@ pub fn unstable_region(cell: &CellSpec) -> Option<String> {
     if let TorqueReading::Observer(tau) = cell.torque {
         config.tau = bondcell_cell::extended::ObserverTau::Fixed(tau);
     }
-    let index = Variant::ALL.iter().position(|v| *v == variant)?;
-    let tau = config.tau.at(1.0 / cell.rate);
+    // The modes of this variant alone: stability is the eigenvalues'
+    // (the margins and the other variants the map has cost a frequency
+    // sweep each and are not reported here).
     let mut bad = Vec::new();
     for &k in &config.stiffness {
-        let m = analyse(&config.spec.with_stiffness(k), &config, cell.rate, tau).ok()?;
-        if !m[index].stable {
+        if !point_loop(&config, k, cell.rate, variant)
+            .ok()?
+            .modes
+            .stable()
+        {
             bad.push(k);
         }
     }

@@ -51,11 +51,17 @@ impl Car {
         else {
             return Err("the hand-written loop is Table I's parabola");
         };
-        let m = v.motor.as_ref().ok_or("the hand-written loop is a hybrid's")?;
+        let m = v
+            .motor
+            .as_ref()
+            .ok_or("the hand-written loop is a hybrid's")?;
         let MotorEfficiency::Constant(efficiency) = m.efficiency else {
             return Err("the hand-written loop has one motor efficiency");
         };
-        let b = v.battery.as_ref().ok_or("the hand-written loop has a battery")?;
+        let b = v
+            .battery
+            .as_ref()
+            .ok_or("the hand-written loop has a battery")?;
         let first_gear = *v.transmission.gear_ratios.first().ok_or("no gears")?;
         Ok(Car {
             mass: v.body.test_mass,
@@ -245,4 +251,3 @@ pub const STATE_NAMES: [&str; N_STATES] = [
     "E_grade",
     "E_battery",
 ];
-

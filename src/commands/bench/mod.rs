@@ -32,8 +32,8 @@ use bondcell_spec::{CellSpec, VehicleSpec};
 use bondcell_vehicle::{RunOptions, VehicleModel};
 use serde_json::{json, Value};
 
-use crate::commands::{cell, vehicle};
 use crate::exit::{Failure, Outcome, Status};
+use bondcell_sweep::PathChoice;
 use stats::{finite, Timings};
 
 /// FASTSim, pinned as the vehicle crate's tests pin it.
@@ -109,10 +109,7 @@ fn peer_python(a: &BenchArgs) -> Result<PathBuf, String> {
 
 /// One FASTSim process: its wall time (ms) and its run's time (ms).
 fn fastsim_round(python: &Path, script: &Path) -> Result<(f64, f64), Failure> {
-    let (wall, out) = time_process(
-        Command::new(python).arg(script),
-        "FASTSim's Prius on UDDS",
-    )?;
+    let (wall, out) = time_process(Command::new(python).arg(script), "FASTSim's Prius on UDDS")?;
     let line = out.lines().last().unwrap_or_default();
     let mut f = line.split(',').map(|x| x.trim().parse::<f64>());
     match (f.next(), f.next()) {
@@ -155,13 +152,27 @@ fn setup(a: &BenchArgs, tmp: &Path) -> Result<Setup, Failure> {
     let spec = bondcell_spec::paper_hev();
     let cell_spec = bondcell_spec::paper_cell();
     let cycle = StandardCycle::Udds.load();
-    let (backend, road) = vehicle::default_path(&spec);
-    let model = VehicleModel::with_backend(&spec, backend)
+    // The paths the commands take by default, and their output interval.
+    let auto = PathChoice::default();
+    let dt_out = 0.1;
+    let model = bondcell_sweep::road_model(&spec, &auto)
         .map_err(|e| failed("the vehicle model")(e.to_string()))?;
+    let road_path = bondcell_sweep::road_path(&model, &cycle, &auto)
+        .map_err(|e| failed("the vehicle model")(e.to_string()))?;
+    let road = RunOptions {
+        dt_out,
+        method: road_path.method,
+    };
     let car = hand::Car::of(&spec).map_err(|e| failed("the hand-written loop")(e.into()))?;
-    let (cell_backend, cell_options) = cell::default_path(&spec, &cell_spec);
-    let cell_model = CellModel::new(&spec, &cell_spec, cell_backend)
-        .map_err(|e| failed("the cell model")(e.to_string()))?;
+    let (cell_model, cell_path) =
+        bondcell_sweep::cell_model_and_path(&spec, &cell_spec, &cycle, &auto)
+            .map_err(|e| failed("the cell model")(e.to_string()))?;
+    let cell_options = CellOptions {
+        vehicle: RunOptions {
+            dt_out,
+            method: cell_path.method,
+        },
+    };
     let peer = peer_python(a).and_then(|python| {
         let script = tmp.join("fastsim_prius.py");
         std::fs::write(&script, PRIUS_SCRIPT)
@@ -279,20 +290,10 @@ fn cell_speed_error(s: &Setup) -> Result<f64, Failure> {
             .map_err(|e| failed("the cell run")(e.to_string()))
     };
     let (run, reference) = (go(&s.cell_model, &s.cell_options)?, go(&native, &fine)?);
-    Ok(max_speed_difference(&run.trace, &reference.trace))
-}
-
-/// Largest |Δv| (km/h) between two traces' `v_vehicle` at their common
-/// output times (NaN when either lacks it).
-fn max_speed_difference(a: &bondcell_sim::Trace, b: &bondcell_sim::Trace) -> f64 {
-    match (a.column("v_vehicle"), b.column("v_vehicle")) {
-        (Some(x), Some(y)) if x.len() == y.len() && !x.is_empty() => x
-            .iter()
-            .zip(&y)
-            .map(|(p, q)| ((p - q) * 3.6).abs())
-            .fold(0.0, f64::max),
-        _ => f64::NAN,
-    }
+    Ok(bondcell_sweep::path::max_speed_difference(
+        &run.trace,
+        &reference.trace,
+    ))
 }
 
 /// Model text of a chain of about `n` elements (as `bondcell-models`'
@@ -321,10 +322,8 @@ fn equations_seconds(n: usize, rounds: usize) -> Result<Timings, String> {
     let mut t = Timings::default();
     for _ in 0..rounds.max(1) {
         let (ms, sys) = ms(|| {
-            let model = bondcell_lang::load("chain.bg", &text).map_err(|d| {
-                d.first()
-                    .map_or_else(String::new, |d| d.message.clone())
-            })?;
+            let model = bondcell_lang::load("chain.bg", &text)
+                .map_err(|d| d.first().map_or_else(String::new, |d| d.message.clone()))?;
             bondcell_equations::derive(&model.graph).map_err(|e| e.to_string())
         });
         std::hint::black_box(sys?);
@@ -336,17 +335,25 @@ fn equations_seconds(n: usize, rounds: usize) -> Result<Timings, String> {
 /// Run the bench.
 pub fn run(a: &BenchArgs) -> Outcome {
     if a.rounds == 0 {
-        return Err(Failure::usage("bondcell bench: --rounds must be at least 1"));
+        return Err(Failure::usage(
+            "bondcell bench: --rounds must be at least 1",
+        ));
     }
     let tmp = std::env::temp_dir().join(format!("bondcell-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).map_err(|e| {
-        Failure::usage(format!("bondcell bench: cannot create `{}`: {e}", tmp.display()))
+        Failure::usage(format!(
+            "bondcell bench: cannot create `{}`: {e}",
+            tmp.display()
+        ))
     })?;
     let result = bench(a, &tmp);
     let _ = std::fs::remove_dir_all(&tmp);
     let report = result?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default());
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).unwrap_or_default()
+        );
     }
     Ok(Status::Ok)
 }
@@ -355,7 +362,10 @@ fn bench(a: &BenchArgs, tmp: &Path) -> Result<Value, Failure> {
     let s = setup(a, tmp)?;
     check_hand_loop(&s)?;
     if let Err(why) = &s.peer {
-        eprintln!("bondcell bench: FASTSim {} not compared: {why}", FASTSIM.version);
+        eprintln!(
+            "bondcell bench: FASTSim {} not compared: {why}",
+            FASTSIM.version
+        );
     }
     let speed_error = cell_speed_error(&s)?;
     let mut r = Rounds::default();
@@ -389,40 +399,64 @@ fn print_report(s: &Setup, r: &Rounds, speed_error: f64, eq: &Result<Timings, St
         "bondcell bench: medians (min–max) of {} rounds taken in turns",
         r.vehicle.0.len()
     );
-    println!("UDDS, HEV of Table I, 10 Hz controller ({}):", path_text(&s.road.method, s.model.plant()));
+    println!(
+        "UDDS, HEV of Table I, 10 Hz controller ({}):",
+        bondcell_sweep::path::path_text(&s.road.method, s.model.plant().is_native())
+    );
     println!("  in-process run:               {} ms", r.vehicle.text(2));
     println!("  hand-written loop:            {} ms", r.hand.text(2));
-    println!("  model / hand-written:         {}", times(&r.vehicle.ratio_to(&r.hand)));
-    println!("  FASTSim Prius walk:           {} ms", r.fastsim_walk.text(1));
-    println!("  FASTSim / model, in process:  {}", times(&r.fastsim_walk.ratio_to(&r.vehicle)));
-    println!("  whole process, bondcell:      {} ms", r.vehicle_process.text(1));
-    println!("  whole process, python+FASTSim:{} ms", r.fastsim_process.text(1));
-    println!("  FASTSim / bondcell, process:  {}", times(&r.fastsim_process.ratio_to(&r.vehicle_process)));
+    println!(
+        "  model / hand-written:         {}",
+        times(&r.vehicle.ratio_to(&r.hand))
+    );
+    println!(
+        "  FASTSim Prius walk:           {} ms",
+        r.fastsim_walk.text(1)
+    );
+    println!(
+        "  FASTSim / model, in process:  {}",
+        times(&r.fastsim_walk.ratio_to(&r.vehicle))
+    );
+    println!(
+        "  whole process, bondcell:      {} ms",
+        r.vehicle_process.text(1)
+    );
+    println!(
+        "  whole process, python+FASTSim:{} ms",
+        r.fastsim_process.text(1)
+    );
+    println!(
+        "  FASTSim / bondcell, process:  {}",
+        times(&r.fastsim_process.ratio_to(&r.vehicle_process))
+    );
     println!(
         "Test cell on UDDS, cell controller at 1 kHz ({}):",
-        path_text(&s.cell_options.vehicle.method, s.cell_model.plant())
+        bondcell_sweep::path::path_text(
+            &s.cell_options.vehicle.method,
+            s.cell_model.plant().is_native()
+        )
     );
     println!("  cell run:                     {} ms", r.cell.text(1));
     println!("  real-time factor:             {}×", rt(&r.cell).text(0));
     println!("  max speed error vs RK4 10 kHz: {speed_error:.2e} km/h");
     println!("  README command (process):     {} ms", r.readme.text(0));
     if !r.readme_baseline.0.is_empty() {
-        println!("  README command, baseline:     {} ms", r.readme_baseline.text(0));
-        println!("  baseline / this build:        {}", times(&r.readme_baseline.ratio_to(&r.readme)));
+        println!(
+            "  README command, baseline:     {} ms",
+            r.readme_baseline.text(0)
+        );
+        println!(
+            "  baseline / this build:        {}",
+            times(&r.readme_baseline.ratio_to(&r.readme))
+        );
     }
     match eq {
-        Ok(t) => println!("Causality + equations, chain of {CHAIN_ELEMENTS} elements from model text: {} s", t.text(2)),
-        Err(e) => println!("Causality + equations, chain of {CHAIN_ELEMENTS} elements: failed: {e}"),
-    }
-}
-
-/// "rk4 h = 0.1 s, native" and the like.
-fn path_text(m: &Method, plant: &bondcell_sim::Plant) -> String {
-    let backend = if plant.is_native() { "native" } else { "interpreter" };
-    match m {
-        Method::Rk4 { h } => format!("rk4, h = {h} s, {backend}"),
-        Method::Dopri5 { rtol, .. } | Method::Stiff { rtol, .. } => {
-            format!("{}, rtol {rtol:e}, {backend}", m.name())
+        Ok(t) => println!(
+            "Causality + equations, chain of {CHAIN_ELEMENTS} elements from model text: {} s",
+            t.text(2)
+        ),
+        Err(e) => {
+            println!("Causality + equations, chain of {CHAIN_ELEMENTS} elements: failed: {e}")
         }
     }
 }
@@ -439,7 +473,7 @@ fn report(
     json!({
         "rounds": a.rounds,
         "vehicle_udds": {
-            "path": path_text(&s.road.method, s.model.plant()),
+            "path": bondcell_sweep::path::path_text(&s.road.method, s.model.plant().is_native()),
             "run_ms": r.vehicle.json(),
             "hand_written_ms": r.hand.json(),
             "model_over_hand_written": r.vehicle.ratio_to(&r.hand).json(),
@@ -456,7 +490,7 @@ fn report(
             "process_ms": r.vehicle_process.json(),
         },
         "cell_udds": {
-            "path": path_text(&s.cell_options.vehicle.method, s.cell_model.plant()),
+            "path": bondcell_sweep::path::path_text(&s.cell_options.vehicle.method, s.cell_model.plant().is_native()),
             "run_ms": r.cell.json(),
             "real_time_factor": rt.json(),
             "max_speed_error_vs_rk4_10khz_kmh": finite(speed_error),

@@ -41,13 +41,7 @@ impl Timings {
     /// "median (min–max)" with `digits` decimals.
     pub fn text(&self, digits: usize) -> String {
         let (lo, hi) = self.range();
-        format!(
-            "{:.d$} ({:.d$}–{:.d$})",
-            self.median(),
-            lo,
-            hi,
-            d = digits
-        )
+        format!("{:.d$} ({:.d$}–{:.d$})", self.median(), lo, hi, d = digits)
     }
 
     /// `{median, min, max, rounds}`.
