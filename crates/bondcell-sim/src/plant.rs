@@ -329,6 +329,15 @@ impl Plant {
 }
 
 impl CompiledPlant {
+    /// The rates tape and the sizes of the state and input segments, when
+    /// runs of this model can go in lockstep ([`crate::batch`]): no
+    /// nonlinear loops, no sampled signals, no switching functions, so
+    /// that every run takes the same steps at the same times.
+    pub(crate) fn lockstep_rates(&self) -> Option<(&Tape, usize, usize)> {
+        (self.blocks.is_empty() && self.sampled.is_empty() && self.switching.output_count() == 0)
+            .then_some((&self.rates, self.n_states, self.n_inputs))
+    }
+
     fn compile(
         sys: &EquationSystem,
         overrides: Overrides<'_>,

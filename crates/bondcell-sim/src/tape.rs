@@ -314,6 +314,87 @@ impl Tape {
         }
     }
 
+    /// A register file of `L` lanes, constants loaded in every lane.
+    pub(crate) fn lane_registers<const L: usize>(&self) -> Vec<[f64; L]> {
+        let mut regs = vec![[0.0; L]; self.n_regs];
+        for &(r, v) in &self.constants {
+            regs[r as usize] = [v; L];
+        }
+        regs
+    }
+
+    /// [`Tape::run`] on `L` lanes at once (`regs[r][l]` is register `r`
+    /// of lane `l`): one dispatch per instruction for all lanes, and each
+    /// lane sees exactly the operations of [`Tape::run`], so the same bits.
+    #[inline]
+    pub(crate) fn run_lanes<const L: usize>(&self, regs: &mut [[f64; L]]) {
+        use std::array::from_fn;
+        for ins in &self.code {
+            let v = |i: u32| regs[i as usize];
+            let x: [f64; L] = match ins.op {
+                Op::Add(a, b) => {
+                    let (a, b) = (v(a), v(b));
+                    from_fn(|l| a[l] + b[l])
+                }
+                Op::Sub(a, b) => {
+                    let (a, b) = (v(a), v(b));
+                    from_fn(|l| a[l] - b[l])
+                }
+                Op::Mul(a, b) => {
+                    let (a, b) = (v(a), v(b));
+                    from_fn(|l| a[l] * b[l])
+                }
+                Op::Div(a, b) => {
+                    let (a, b) = (v(a), v(b));
+                    from_fn(|l| a[l] / b[l])
+                }
+                Op::Neg(a) => v(a).map(|a| -a),
+                Op::Square(a) => v(a).map(|a| a * a),
+                Op::Powi(a, n) => v(a).map(|a| a.powi(n)),
+                Op::Powf(a, b) => {
+                    let (a, b) = (v(a), v(b));
+                    from_fn(|l| a[l].powf(b[l]))
+                }
+                Op::Call(f, a) => v(a).map(|a| f.apply(a)),
+                Op::Tanh(a) => v(a).map(crate::math::tanh),
+                Op::MulTanh(a, x) => {
+                    let (a, x) = (v(a), v(x));
+                    from_fn(|l| {
+                        if a[l] == 0.0 && x[l].is_finite() {
+                            a[l] * x[l]
+                        } else {
+                            a[l] * crate::math::tanh(x[l])
+                        }
+                    })
+                }
+                Op::Min(a, b) => {
+                    let (a, b) = (v(a), v(b));
+                    from_fn(|l| a[l].min(b[l]))
+                }
+                Op::Max(a, b) => {
+                    let (a, b) = (v(a), v(b));
+                    from_fn(|l| a[l].max(b[l]))
+                }
+                Op::Compare(c, a, b) => {
+                    let (a, b) = (v(a), v(b));
+                    from_fn(|l| f64::from(u8::from(c.holds(a[l], b[l]))))
+                }
+                Op::Select(c, a, b) => {
+                    let (c, a, b) = (v(c), v(a), v(b));
+                    from_fn(|l| if c[l] != 0.0 { a[l] } else { b[l] })
+                }
+                Op::Table(t, a) => v(a).map(|a| self.tables[t as usize].value(a)),
+                Op::TableSlope(t, a) => v(a).map(|a| self.tables[t as usize].slope(a)),
+            };
+            regs[ins.dst as usize] = x;
+        }
+    }
+
+    /// The register of output `k`.
+    pub(crate) fn output_register(&self, k: usize) -> usize {
+        self.outputs[k] as usize
+    }
+
     /// Output `k` after [`Tape::run`].
     #[inline]
     pub fn output(&self, regs: &[f64], k: usize) -> f64 {
