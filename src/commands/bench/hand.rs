@@ -211,7 +211,8 @@ fn rk4_step(v: &Car, x: &mut [f64; N_STATES], u: &[f64; 5], h: f64) {
     }
 }
 
-/// The hand-written run: the final state (car momentum, battery charge,
+/// The hand-written run, RK4 with `substeps` steps per control sample:
+/// the final state (car momentum, battery charge,
 /// the energy meters `E_ice`, `E_em`, `E_brake`, `E_rolling`, `E_aero`,
 /// `E_grade`, `E_battery`).
 pub fn by_hand(
@@ -219,8 +220,11 @@ pub fn by_hand(
     v: &Car,
     model: &VehicleModel,
     cycle: &DriveCycle,
+    substeps: u32,
 ) -> Result<[f64; N_STATES], bondcell_vehicle::VehicleError> {
     let h = spec.control.period;
+    let substeps = substeps.max(1);
+    let step = h / f64::from(substeps);
     let mut ctl = PowertrainController::new(spec, cycle, model.plant())?;
     let mut x = [0.0; N_STATES];
     x[1] = v.initial_soc * v.capacity;
@@ -234,7 +238,9 @@ pub fn by_hand(
         y[1] = speed / v.wheel_radius * u[3] * v.final_drive;
         y[2] = x[1] / v.capacity;
         ctl.update(t, &y, &mut u);
-        rk4_step(v, &mut x, &u, h);
+        for _ in 0..substeps {
+            rk4_step(v, &mut x, &u, step);
+        }
     }
     Ok(x)
 }

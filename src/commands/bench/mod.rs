@@ -14,9 +14,12 @@
 //! - the README's main command (`cell --cycle udds --out DIR`, outputs
 //!   included) as a whole process, against `--baseline BIN` (another
 //!   build, e.g. the previous commit's) when given;
+//! - a batch of 8 runs of one compiled model (the road of Fig. 3 under 8
+//!   torques) in lockstep against the same 8 runs one by one;
 //! - causality and equations of a generated chain of 10⁵ elements, read
 //!   from model text.
 
+mod batch;
 mod hand;
 mod stats;
 
@@ -66,6 +69,10 @@ pub struct BenchArgs {
     /// that fails).
     #[arg(long)]
     pub no_peer: bool,
+    /// Also read and derive the language's largest model (a chain of
+    /// MAX_DECLARATIONS declarations: about a minute and 2 GB here).
+    #[arg(long)]
+    pub largest_model: bool,
     /// The figures as JSON on standard output.
     #[arg(long)]
     pub json: bool,
@@ -131,6 +138,9 @@ struct Rounds {
     cell: Timings,
     readme: Timings,
     readme_baseline: Timings,
+    batch: Timings,
+    singles: Timings,
+    native_singles: Timings,
 }
 
 /// Everything the rounds run, prepared once.
@@ -144,6 +154,10 @@ struct Setup {
     cell_model: CellModel,
     cell_options: CellOptions,
     peer: Result<(PathBuf, PathBuf), String>,
+    sweep: batch::Sweep,
+    /// RK4 steps per control sample of the vehicle's path (the hand-written
+    /// loop takes the same).
+    substeps: u32,
     exe: PathBuf,
     out_dir: PathBuf,
 }
@@ -163,6 +177,23 @@ fn setup(a: &BenchArgs, tmp: &Path) -> Result<Setup, Failure> {
         dt_out,
         method: road_path.method,
     };
+    // The hand-written loop is RK4 at whole divisions of the period.
+    let substeps = match road.method {
+        Method::Rk4 { h } => {
+            let m = (spec.control.period / h).round();
+            if (m * h - spec.control.period).abs() > 1e-12 || !(1.0..=1e3).contains(&m) {
+                return Err(Failure::model(format!(
+                    "bondcell bench: the vehicle's path is RK4 at {h} s, not a whole division of its control period: no hand-written loop to compare"
+                )));
+            }
+            m as u32
+        }
+        _ => {
+            return Err(Failure::model(
+                "bondcell bench: the vehicle's path is adaptive; the hand-written loop is RK4",
+            ))
+        }
+    };
     let car = hand::Car::of(&spec).map_err(|e| failed("the hand-written loop")(e.into()))?;
     let (cell_model, cell_path) =
         bondcell_sweep::cell_model_and_path(&spec, &cell_spec, &cycle, &auto)
@@ -179,6 +210,7 @@ fn setup(a: &BenchArgs, tmp: &Path) -> Result<Setup, Failure> {
             .map(|()| (python, script))
             .map_err(|e| format!("cannot write its script: {e}"))
     });
+    let sweep = batch::Sweep::new().map_err(failed("the batch"))?;
     let exe = std::env::current_exe()
         .map_err(|e| Failure::usage(format!("bondcell bench: where am I? {e}")))?;
     Ok(Setup {
@@ -191,6 +223,8 @@ fn setup(a: &BenchArgs, tmp: &Path) -> Result<Setup, Failure> {
         cell_model,
         cell_options,
         peer,
+        sweep,
+        substeps,
         exe,
         out_dir: tmp.join("out"),
     })
@@ -201,15 +235,13 @@ fn setup(a: &BenchArgs, tmp: &Path) -> Result<Setup, Failure> {
 fn check_hand_loop(s: &Setup) -> Result<(), Failure> {
     let rk4 = RunOptions {
         dt_out: 1.0,
-        method: Method::Rk4 {
-            h: s.spec.control.period,
-        },
+        method: s.road.method,
     };
     let run = s
         .model
         .run(&s.cycle, &rk4)
         .map_err(|e| failed("the vehicle run")(e.to_string()))?;
-    let x = hand::by_hand(&s.spec, &s.car, &s.model, &s.cycle)
+    let x = hand::by_hand(&s.spec, &s.car, &s.model, &s.cycle, s.substeps)
         .map_err(|e| failed("the hand-written loop")(e.to_string()))?;
     let last = run.trace.rows.last().cloned().unwrap_or_default();
     for (name, b) in hand::STATE_NAMES.iter().zip(x) {
@@ -234,7 +266,7 @@ fn round(s: &Setup, a: &BenchArgs, r: &mut Rounds) -> Result<(), Failure> {
     let (t, run) = ms(|| s.model.run(&s.cycle, &s.road));
     run.map_err(|e| failed("the vehicle run")(e.to_string()))?;
     r.vehicle.0.push(t);
-    let (t, x) = ms(|| hand::by_hand(&s.spec, &s.car, &s.model, &s.cycle));
+    let (t, x) = ms(|| hand::by_hand(&s.spec, &s.car, &s.model, &s.cycle, s.substeps));
     std::hint::black_box(x.map_err(|e| failed("the hand-written loop")(e.to_string()))?);
     r.hand.0.push(t);
     if let Ok((python, script)) = &s.peer {
@@ -263,6 +295,10 @@ fn round(s: &Setup, a: &BenchArgs, r: &mut Rounds) -> Result<(), Failure> {
     if let Some(b) = &a.baseline {
         r.readme_baseline.0.push(readme(b)?);
     }
+    let (batch, singles, native) = s.sweep.round().map_err(failed("the batch"))?;
+    r.batch.0.push(batch);
+    r.singles.0.push(singles);
+    r.native_singles.0.push(native);
     Ok(())
 }
 
@@ -296,12 +332,12 @@ fn cell_speed_error(s: &Setup) -> Result<f64, Failure> {
     ))
 }
 
-/// Model text of a chain of about `n` elements (as `bondcell-models`'
+/// Model text of a chain of `cells` cells (as `bondcell-models`'
 /// `chain`): a source, then cells of a mass and a damper on a 1-junction
-/// joined through a spring's 0-junction to the next.
-fn chain_text(n: usize) -> String {
+/// joined through a spring's 0-junction to the next; `5·cells + 3`
+/// elements in `7·cells + 7` declarations.
+fn chain_text(cells: usize) -> String {
     use std::fmt::Write;
-    let cells = (n.saturating_sub(3) / 5).max(1);
     let mut s = String::from("param m = 1\nparam c = 0.5\nparam d = 0.1\nSe F = 1\n");
     let mut prev = "F".to_string();
     for i in 0..cells {
@@ -315,10 +351,20 @@ fn chain_text(n: usize) -> String {
     s
 }
 
+/// Cells of a chain of about `n` elements.
+fn cells_of_elements(n: usize) -> usize {
+    (n.saturating_sub(3) / 5).max(1)
+}
+
+/// Cells of a chain of at most `n` declarations.
+fn cells_of_declarations(n: usize) -> usize {
+    (n.saturating_sub(7) / 7).max(1)
+}
+
 /// Seconds to read, assign causality to and derive the equations of a
-/// chain of `n` elements (median of `rounds`), or why it failed.
-fn equations_seconds(n: usize, rounds: usize) -> Result<Timings, String> {
-    let text = chain_text(n);
+/// chain of `cells` cells (each of `rounds`), or why it failed.
+fn equations_seconds(cells: usize, rounds: usize) -> Result<Timings, String> {
+    let text = chain_text(cells);
     let mut t = Timings::default();
     for _ in 0..rounds.max(1) {
         let (ms, sys) = ms(|| {
@@ -375,10 +421,15 @@ fn bench(a: &BenchArgs, tmp: &Path) -> Result<Value, Failure> {
         }
         round(&s, a, &mut r)?;
     }
-    let equations = equations_seconds(CHAIN_ELEMENTS, 3.min(a.rounds));
-    let report = report(&s, a, &r, speed_error, &equations);
+    let equations = equations_seconds(cells_of_elements(CHAIN_ELEMENTS), 3.min(a.rounds));
+    let language = if a.largest_model {
+        equations_seconds(cells_of_declarations(bondcell_lang::MAX_DECLARATIONS), 1)
+    } else {
+        Err("not run (--largest-model runs it)".into())
+    };
+    let report = report(&s, a, &r, speed_error, [&equations, &language]);
     if !a.json {
-        print_report(&s, &r, speed_error, &equations);
+        print_report(&s, &r, speed_error, [&equations, &language]);
     }
     Ok(report)
 }
@@ -392,7 +443,7 @@ fn times(t: &Timings) -> String {
     }
 }
 
-fn print_report(s: &Setup, r: &Rounds, speed_error: f64, eq: &Result<Timings, String>) {
+fn print_report(s: &Setup, r: &Rounds, speed_error: f64, eq: [&Result<Timings, String>; 2]) {
     let sim_s = s.cycle.duration_s();
     let rt = |t: &Timings| Timings(t.0.iter().map(|ms| sim_s / ms * 1e3).collect());
     println!(
@@ -450,13 +501,30 @@ fn print_report(s: &Setup, r: &Rounds, speed_error: f64, eq: &Result<Timings, St
             times(&r.readme_baseline.ratio_to(&r.readme))
         );
     }
-    match eq {
-        Ok(t) => println!(
-            "Causality + equations, chain of {CHAIN_ELEMENTS} elements from model text: {} s",
-            t.text(2)
-        ),
-        Err(e) => {
-            println!("Causality + equations, chain of {CHAIN_ELEMENTS} elements: failed: {e}")
+    println!("Batch: {}", s.sweep.what());
+    println!("  8 in lockstep:                {} ms", r.batch.text(2));
+    println!("  8 one by one (interpreter):   {} ms", r.singles.text(2));
+    println!(
+        "  8 one by one (native):        {} ms",
+        r.native_singles.text(2)
+    );
+    println!(
+        "  throughput, batch / singles:  {}",
+        times(&r.singles.ratio_to(&r.batch))
+    );
+    println!(
+        "  batch / native singles:       {}",
+        times(&r.native_singles.ratio_to(&r.batch))
+    );
+    let decls = 7 * cells_of_declarations(bondcell_lang::MAX_DECLARATIONS) + 7;
+    let what = [
+        format!("Causality + equations, chain of {CHAIN_ELEMENTS} elements from model text"),
+        format!("The language's largest model: a chain of {decls} declarations, read and derived"),
+    ];
+    for (what, eq) in what.iter().zip(eq) {
+        match eq {
+            Ok(t) => println!("{what}: {} s", t.text(2)),
+            Err(e) => println!("{what}: failed: {e}"),
         }
     }
 }
@@ -466,7 +534,7 @@ fn report(
     a: &BenchArgs,
     r: &Rounds,
     speed_error: f64,
-    eq: &Result<Timings, String>,
+    eq: [&Result<Timings, String>; 2],
 ) -> Value {
     let sim_s = s.cycle.duration_s();
     let rt = Timings(r.cell.0.iter().map(|ms| sim_s / ms * 1e3).collect());
@@ -501,9 +569,22 @@ fn report(
                 "speedup": r.readme_baseline.ratio_to(&r.readme).json(),
             })),
         },
-        "equations": match eq {
+        "batch": {
+            "what": s.sweep.what(),
+            "lanes": bondcell_sim::batch::LANES,
+            "batch_ms": r.batch.json(),
+            "singles_ms": r.singles.json(),
+            "native_singles_ms": r.native_singles.json(),
+            "throughput_over_singles": r.singles.ratio_to(&r.batch).json(),
+            "throughput_over_native_singles": r.native_singles.ratio_to(&r.batch).json(),
+        },
+        "equations": match eq[0] {
             Ok(t) => json!({ "elements": CHAIN_ELEMENTS, "seconds": t.json() }),
             Err(e) => json!({ "elements": CHAIN_ELEMENTS, "failed": e }),
+        },
+        "language_largest_model": {
+            "declarations": 7 * cells_of_declarations(bondcell_lang::MAX_DECLARATIONS) + 7,
+            "seconds": match eq[1] { Ok(t) => t.json(), Err(e) => json!({ "failed": e }) },
         },
     })
 }

@@ -43,7 +43,7 @@ pub const MAX_NESTING: usize = 16;
 pub const MAX_INSTANCES: usize = 1000;
 
 /// At most this many declarations after expanding the instances.
-pub const MAX_DECLARATIONS: usize = 100_000;
+pub const MAX_DECLARATIONS: usize = 1_000_000;
 
 pub(crate) struct Lowerer<'f> {
     pub(crate) src: &'f SourceFile,
