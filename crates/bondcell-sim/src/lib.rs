@@ -13,6 +13,10 @@
 //! ten times faster, with the same results bit for bit, and the interpreter
 //! kept as the fallback when no compiler is found ([`native`]).
 //!
+//! A sweep runs many parameter sets of one [`CompiledPlant`] with
+//! [`batch::run_batch`]: their start states and held inputs differ, the
+//! runs step in lockstep, and each trace is the single run's, bit for bit.
+//!
 //! ```
 //! use bondcell_sim::{Method, Plant, Simulation};
 //!

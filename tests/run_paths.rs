@@ -1,0 +1,109 @@
+//! The path a vehicle or cell run takes (issue 15): the fast path by
+//! default, stated in the summary, overridden by flags, and no further
+//! from the accurate adaptive run than the accuracy budget.
+
+mod common;
+
+use common::bondcell;
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = bondcell(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: {e}\n{out}"))
+}
+
+fn num(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn vehicle_takes_rk4_at_the_control_samples_and_matches_the_adaptive_run() {
+    let fast = json(&["vehicle", "--cycle", "eudc", "--json", "--check-accuracy"]);
+    let path = &fast["path"];
+    assert_eq!(path["solver"], "rk4", "{path}");
+    // A whole division of the 10 Hz controller's period.
+    let h = num(&path["step_s"]);
+    let m = 0.1 / h;
+    assert!((m - m.round()).abs() < 1e-9 && m >= 1.0, "{path}");
+    let error = num(&path["estimated_error"]["max_speed_kmh"]);
+    assert!(error > 0.0 && error < 1e-3, "{path}");
+    // Against Dormand-Prince at 1e-9, interpreted: the same car.
+    let slow = json(&[
+        "vehicle",
+        "--cycle",
+        "eudc",
+        "--json",
+        "--solver",
+        "dopri5",
+        "--backend",
+        "interpreter",
+    ]);
+    assert_eq!(slow["path"]["solver"], "dopri5");
+    assert_eq!(slow["path"]["backend"], "interpreter");
+    for key in ["distance_km", "rmsse_kmh"] {
+        let (a, b) = (
+            num(&fast["drive_quality_j2951"].get(key).unwrap_or(&fast[key])),
+            num(&slow["drive_quality_j2951"].get(key).unwrap_or(&slow[key])),
+        );
+        assert!(
+            (a - b).abs() <= 1e-3 * b.abs().max(1e-3),
+            "{key}: {a} vs {b}"
+        );
+    }
+    // Fuel: the engine's work integrated either way, to 0.1 %.
+    let (a, b) = (num(&fast["fuel"]["grams"]), num(&slow["fuel"]["grams"]));
+    assert!((a - b).abs() <= 1e-3 * b, "fuel {a} g vs {b} g");
+}
+
+#[test]
+fn path_flags_override_and_a_step_without_rk4_is_refused() {
+    let j = json(&[
+        "vehicle",
+        "--cycle",
+        "eudc",
+        "--json",
+        "--solver",
+        "rk4",
+        "--step",
+        "0.025",
+        "--backend",
+        "interpreter",
+    ]);
+    assert_eq!(j["path"]["solver"], "rk4");
+    assert_eq!(num(&j["path"]["step_s"]), 0.025);
+    assert_eq!(j["path"]["backend"], "interpreter");
+    let (code, _, err) = bondcell(&["vehicle", "--cycle", "eudc", "--step", "0.01"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--solver rk4"), "{err}");
+    let (code, _, err) = bondcell(&["vehicle", "--solver", "rk4", "--step", "-1"]);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn cell_runs_at_the_cell_samples_within_the_budget_of_the_adaptive_run() {
+    let fast = json(&["cell", "--cycle", "eudc", "--json", "--check-accuracy"]);
+    let cell = &fast["path"]["cell"];
+    assert_eq!(cell["solver"], "rk4", "{cell}");
+    assert_eq!(num(&cell["step_s"]), 0.001, "{cell}");
+    assert!(
+        num(&cell["estimated_error"]["max_speed_kmh"]) < 1e-4,
+        "{cell}"
+    );
+    let slow = json(&[
+        "cell",
+        "--cycle",
+        "eudc",
+        "--json",
+        "--solver",
+        "dopri5",
+        "--backend",
+        "interpreter",
+    ]);
+    // The cell against its road, both ways: the emulation's error, not
+    // the integration's.
+    let (a, b) = (
+        num(&fast["max_speed_error_kmh"]),
+        num(&slow["max_speed_error_kmh"]),
+    );
+    assert!((a - b).abs() <= 1e-4, "{a} vs {b} km/h");
+}
