@@ -42,8 +42,8 @@ fn vehicle_takes_rk4_at_the_control_samples_and_matches_the_adaptive_run() {
     assert_eq!(slow["path"]["backend"], "interpreter");
     for key in ["distance_km", "rmsse_kmh"] {
         let (a, b) = (
-            num(&fast["drive_quality_j2951"].get(key).unwrap_or(&fast[key])),
-            num(&slow["drive_quality_j2951"].get(key).unwrap_or(&slow[key])),
+            num(fast["drive_quality_j2951"].get(key).unwrap_or(&fast[key])),
+            num(slow["drive_quality_j2951"].get(key).unwrap_or(&slow[key])),
         );
         assert!(
             (a - b).abs() <= 1e-3 * b.abs().max(1e-3),

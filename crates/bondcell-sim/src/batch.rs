@@ -101,7 +101,8 @@ pub fn run_batch(
     let method = Method::Rk4 { h: settings.step };
     if crate::limits::check_run(0.0, settings.t_end, settings.dt_out, columns, &method).is_err()
         || method.check().is_err()
-        || !(settings.t_end > 0.0)
+        || settings.t_end.is_nan()
+        || settings.t_end <= 0.0
     {
         return singles();
     }

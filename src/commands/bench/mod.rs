@@ -252,7 +252,8 @@ fn check_hand_loop(s: &Setup) -> Result<(), Failure> {
             .position(|n| n == name)
             .and_then(|j| last.get(j).copied())
             .unwrap_or(f64::NAN);
-        if !((a - b).abs() <= 1e-6 * b.abs().max(1.0)) {
+        let close = (a - b).abs() <= 1e-6 * b.abs().max(1.0);
+        if !close {
             return Err(Failure::model(format!(
                 "bondcell bench: the hand-written loop and the model disagree on {name}: {b} vs {a}"
             )));
