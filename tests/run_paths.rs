@@ -107,3 +107,19 @@ fn cell_runs_at_the_cell_samples_within_the_budget_of_the_adaptive_run() {
     );
     assert!((a - b).abs() <= 1e-4, "{a} vs {b} km/h");
 }
+
+#[test]
+fn a_power_split_whose_modes_are_called_stiff_runs_adaptive_not_on_the_stiff_solver() {
+    // The stiff solver's Newton matrix went singular at t = 23.8 s of UDDS
+    // where the Prius's gear set locks: the automatic path must not take it.
+    let j = json(&[
+        "vehicle",
+        "--vehicle",
+        "vehicles/prius_2004.toml",
+        "--cycle",
+        "udds",
+        "--json",
+    ]);
+    assert_eq!(j["path"]["solver"], "dopri5", "{}", j["path"]);
+    assert_eq!(j["trace_tolerance"]["violations"], 0);
+}
