@@ -167,3 +167,58 @@ fn settings_that_do_not_fit_are_refused_with_the_name() {
     let e = run_job(&Job::Cell(c)).expect_err("a mass for an inertia");
     assert!(matches!(e, JobError::Spec(_)), "{e}");
 }
+
+/// The figure at `path` of a summary, as a number.
+fn figure(s: &bondcell_sweep::Summary, path: &str) -> f64 {
+    s.figure(path)
+        .and_then(|v| v.as_f64())
+        .unwrap_or_else(|| panic!("{path} in {}", s.json()))
+}
+
+#[test]
+fn a_job_runs_the_path_it_asks_for_and_native_code_gives_the_interpreters_bits() {
+    use bondcell_sweep::{Evaluation, Integrator, PathChoice};
+    let job = |integrator, evaluation| {
+        let mut v = VehicleJob::new(None, CycleRef::named("ece15"));
+        v.path = PathChoice {
+            integrator,
+            evaluation,
+            check_accuracy: false,
+        };
+        Job::Vehicle(v)
+    };
+    // The default is RK4 at the controller's samples, as on the command
+    // line (tests/run_paths.rs holds the command line to the same).
+    let auto = run_job(&job(Integrator::Auto, Evaluation::Auto)).expect("runs");
+    assert_eq!(auto.figure("path.solver"), Some("rk4".into()));
+    // Native code and the interpreter: the same summary to the bit (the
+    // backend named apart).
+    let rk4 = Integrator::Rk4 { step: None };
+    let native = run_job(&job(rk4, Evaluation::Native)).expect("runs");
+    let interpreted = run_job(&job(rk4, Evaluation::Interpreter)).expect("runs");
+    let without_backend = |s: &bondcell_sweep::Summary| {
+        let mut j = s.json().clone();
+        j["path"]["backend"] = serde_json::Value::Null;
+        serde_json::to_string(&j).expect("serialises")
+    };
+    assert_eq!(without_backend(&native), without_backend(&interpreted));
+    assert_eq!(
+        interpreted.figure("path.backend"),
+        Some("interpreter".into())
+    );
+    // RK4 at the samples against Dormand-Prince at 1e-9: the same fuel
+    // to well under the figures' printed digits.
+    let dopri = run_job(&job(Integrator::Dopri5, Evaluation::Auto)).expect("runs");
+    let (a, b) = (
+        figure(&auto, "fuel.l_per_100km"),
+        figure(&dopri, "fuel.l_per_100km"),
+    );
+    assert!((a - b).abs() < 1e-4 * b, "rk4 {a} vs dopri5 {b} L/100 km");
+    // A step that is no step is refused before anything runs.
+    let e = run_job(&job(
+        Integrator::Rk4 { step: Some(-0.01) },
+        Evaluation::Auto,
+    ))
+    .expect_err("a negative step");
+    assert!(e.to_string().contains("--step must be a positive"), "{e}");
+}
