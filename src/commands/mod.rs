@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod bench;
 pub mod bode;
 pub mod cell;
 pub mod check;
@@ -12,6 +13,7 @@ pub mod export;
 pub mod figure;
 pub mod linearize;
 pub mod paper;
+pub mod path;
 pub mod render;
 pub mod simulate;
 pub mod sweep;
