@@ -249,7 +249,7 @@ impl Controller for PowertrainController {
         };
         if self.manager.is_some() {
             let wheel_torque = force * v.body.wheel_radius;
-            self.update_managed(t, target, speed, w_e, wheel_torque, soc, grade, u);
+            self.update_managed(t, target, speed, wheel_torque, soc, grade, u);
             return;
         }
         let previous = self.gears.gear();
@@ -317,7 +317,6 @@ impl PowertrainController {
         t: f64,
         target: f64,
         speed: f64,
-        w_e: f64,
         wheel_torque: f64,
         soc: f64,
         grade: f64,
@@ -331,7 +330,7 @@ impl PowertrainController {
         let c = manager.step(v, wheel_torque, speed, soc);
         u[w.t_ice] = c.t_ice;
         if let Some(i) = w.engine_on {
-            u[i] = if fuel_on(v, c.engine_on, w_e) { 1.0 } else { 0.0 };
+            u[i] = if c.engine_on { 1.0 } else { 0.0 };
         }
         if let Some(i) = w.w_engine_target {
             u[i] = c.w_engine_target;
@@ -359,19 +358,6 @@ impl PowertrainController {
             t_brake: c.t_brake,
         });
     }
-}
-
-/// Whether the ECU injects fuel this sample: the engine is to run and
-/// the generator has brought the crank to idle speed, as measured at this
-/// sample. Until then the generator motors the unfired engine up. The
-/// engine thus fires on the ECU's sample grid, as the hybrid ECU starts it
-/// (it commands injection once it sees the crank at firing speed), not at
-/// the instant its speed crosses idle: the fired engine's torque step then
-/// falls where the test cell's controller, sampled on the same grid after
-/// the ECU, reads it (a step between its samples kicks the cell's light
-/// rotor, `crates/bondcell-cell/tests/hybrids_on_cell.rs`).
-fn fuel_on(v: &VehicleSpec, engine_on: bool, w_e: f64) -> bool {
-    engine_on && w_e >= v.engine.idle_speed
 }
 
 fn throttle_of(t: f64, available: f64) -> f64 {
