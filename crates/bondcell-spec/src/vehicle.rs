@@ -265,6 +265,12 @@ pub struct Engine {
     /// Torque that turns the engine over with the throttle closed, by
     /// speed (N·m, ≥ 0; engine braking). Zero: not modelled.
     pub motoring_torque: f64,
+    /// Time constant of the torque's build-up (s, ≥ 0), a mean-value
+    /// engine's intake manifold filling: once fired, a power-split or
+    /// series car's engine reaches its commanded torque as a first-order
+    /// lag of this time constant (fuel cut stops combustion at once).
+    /// Zero: the torque follows its command instantly.
+    pub torque_build_up: f64,
     /// Fuel, when the engine burns any that is counted.
     pub fuel: Option<Fuel>,
 }
@@ -969,6 +975,7 @@ fn read_engine(t: &Table<'_>) -> Engine {
     }
     let inertia = t.quantity_or("inertia", Kind::Inertia, Bound::NonNegative, 0.0);
     let motoring_torque = t.quantity_or("motoring_torque", Kind::Torque, Bound::NonNegative, 0.0);
+    let torque_build_up = t.quantity_or("torque_build_up", Kind::Time, Bound::NonNegative, 0.0);
     let fuel = t.table("fuel").map(|f| {
         let fuel = read_fuel(&f);
         f.finish();
@@ -980,6 +987,7 @@ fn read_engine(t: &Table<'_>) -> Engine {
         max_speed,
         inertia,
         motoring_torque,
+        torque_build_up,
         fuel,
     }
 }

@@ -39,6 +39,11 @@ use crate::planetary::add_planetary;
 /// the crank at rest without driving it backwards (as the brakes do).
 pub const ENGINE_STOP_SPEED: f64 = 2.0;
 
+/// Time constant (s) of the generator's speed reference near its target
+/// (see `add_generator`): a tenth of the 10 Hz ECU's period, so that the
+/// reference arrives well before the next target.
+pub const REFERENCE_LAG: f64 = 0.01;
+
 /// The commands of a power-split or series car, in the order the plant
 /// lists them.
 fn declare_inputs(g: &mut GraphBuilder, v: &VehicleSpec) {
@@ -76,7 +81,11 @@ pub fn add_hybrid_powertrain(g: &mut GraphBuilder, v: &VehicleSpec) {
         }
     };
     declare_governor(g, v);
-    add_generator(g, generator, rho);
+    let engine_acceleration = v
+        .control
+        .energy
+        .map_or(f64::INFINITY, |e| e.max_engine_acceleration);
+    add_generator(g, generator, rho, engine_acceleration);
     add_traction_motor(g, motor, drive_shaft, rho.is_some());
     g.parameter("fd", v.overall_ratio(1));
     g.element(K::TF, "final_drive", L::value("1/fd"))
@@ -105,13 +114,29 @@ fn add_engine(g: &mut GraphBuilder, v: &VehicleSpec) {
         "fired",
         S::Expr("if(engine_on > 0.5 && w_e >= w_idle && w_e <= w_max, 1, 0)".into()),
     );
-    g.element(
-        K::MSe,
-        "ICE",
-        L::value(format!(
-            "if(fired > 0.5, min(max(T_ice_cmd, 0), {curve}), -T_friction*tanh(w_e/w_stop))"
-        )),
-    );
+    let law = if e.torque_build_up > 0.0 {
+        // A mean-value engine: fired, the indicated torque (brake torque
+        // plus friction) builds up to the command as the intake manifold
+        // fills, a first-order lag from nothing; unfired, there is none.
+        // Firing is thus continuous (the crank's friction, then a torque
+        // that grows); a fuel cut stops combustion at once.
+        g.parameter("tau_build", e.torque_build_up);
+        g.signal(
+            "T_indicated",
+            S::integral(
+                &format!(
+                    "(if(fired > 0.5, min(max(T_ice_cmd, 0), {curve}) + T_friction, 0) - T_indicated)/tau_build"
+                ),
+                "0",
+            ),
+        );
+        format!(
+            "if(fired > 0.5, min(T_indicated, {curve} + T_friction), 0) - T_friction*tanh(w_e/w_stop)"
+        )
+    } else {
+        format!("if(fired > 0.5, min(max(T_ice_cmd, 0), {curve}), -T_friction*tanh(w_e/w_stop))")
+    };
+    g.element(K::MSe, "ICE", L::value(law));
     if v.planetary.is_none() {
         // On a power split the carrier's junction is the set's.
         g.element(K::One, "engine", L::None);
@@ -173,7 +198,7 @@ fn electrical_power(g: &mut GraphBuilder, m: &Motor, name: &str, w: &str) {
 /// The generator (MG1): governs the engine's speed to `w_engine_target`.
 /// On a planetary sun (`rho` given) it balances the engine's torque with
 /// `−T_e/(1+ρ)`; on a genset shaft with `−T_e`.
-fn add_generator(g: &mut GraphBuilder, m: &Motor, rho: Option<f64>) {
+fn add_generator(g: &mut GraphBuilder, m: &Motor, rho: Option<f64>, engine_acceleration: f64) {
     let shaft = if rho.is_some() { "mg1_shaft" } else { "engine" };
     g.signal("T_e_actual", S::Effort("ICE".into()))
         .signal("w_MG1", S::Flow("MG1".into()));
@@ -182,8 +207,27 @@ fn add_generator(g: &mut GraphBuilder, m: &Motor, rho: Option<f64>) {
     } else {
         "-T_e_actual"
     };
+    // The inverter ramps its speed reference to the ECU's target at the
+    // engine's largest acceleration, at its own (kHz) rate: the 10 Hz
+    // target is a staircase, and each of its steps would saturate MG1
+    // and, with MG2 at a limit, jerk the wheels. The reference closes the
+    // last `a/k` of its way as a first-order lag of `REFERENCE_LAG`.
+    let reference = if engine_acceleration.is_finite() {
+        g.parameter("a_ref", engine_acceleration)
+            .parameter("k_ref", 1.0 / REFERENCE_LAG);
+        g.signal(
+            "w_reference",
+            S::integral(
+                "sat(k_ref*(w_engine_target - w_reference), -a_ref, a_ref)",
+                "0",
+            ),
+        );
+        "w_reference"
+    } else {
+        "w_engine_target"
+    };
     // On the sun the speed error acts on the carrier through 1 + ρ.
-    let cmd = format!("{ff} + k_speed*(w_engine_target - w_e)");
+    let cmd = format!("{ff} + k_speed*({reference} - w_e)");
     let law = limited(g, m, "MG1", "w_MG1", &cmd);
     g.element(K::MSe, "MG1", L::value(law));
     g.bond("MG1", shaft);
