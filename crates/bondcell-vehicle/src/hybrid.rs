@@ -21,7 +21,10 @@
 //! (kHz), so they sit in the plant as laws rather than in the 10 Hz ECU:
 //! - the generator holds the engine's speed: feed-forward of the torque
 //!   that balances the engine's (`−T_e/(1+ρ)` on the sun; `−T_e` on a
-//!   genset), plus a proportional governor on the speed error;
+//!   genset), plus a proportional governor on the error from its speed
+//!   reference, which the inverter ramps to the ECU's target at
+//!   `max_engine_acceleration` (`w_reference`) rather than taking the
+//!   10 Hz staircase;
 //! - MG2 fills the ring torque: the ring gets `−ρ·T_MG1` from the set, so
 //!   MG2 gives `T_ring_cmd + ρ·T_MG1` (over its reduction).
 //!
@@ -100,8 +103,9 @@ pub fn add_hybrid_powertrain(g: &mut GraphBuilder, v: &VehicleSpec) {
 }
 
 /// The engine: fired while `engine_on` and at least at idle speed, its
-/// command within its full-load curve; otherwise unfired, its friction
-/// holding the crank (and burning nothing).
+/// command within its full-load curve (reached at once, or built up over
+/// `engine.torque_build_up`); otherwise unfired, its friction holding the
+/// crank (and burning nothing).
 fn add_engine(g: &mut GraphBuilder, v: &VehicleSpec) {
     let e = &v.engine;
     g.parameter("w_idle", e.idle_speed)
