@@ -17,6 +17,10 @@ pub const IDLE_SPEED_MPS: f64 = 0.01;
 /// sample in [`DriveCycle::concat`].
 pub const ENDPOINT_TOLERANCE: f64 = 1e-9;
 
+/// Relative distance past a cycle's end still read as its end (see
+/// `DriveCycle::at_end`).
+const END_ROUNDING: f64 = 1e-9;
+
 /// Where the last look-up in a [`DriveCycle`] landed, to start the next
 /// one there ([`DriveCycle::speed_at_cursor`],
 /// [`DriveCycle::grade_at_cursor`]). Only a hint: any cursor gives the
@@ -253,12 +257,21 @@ impl DriveCycle {
         v0 + (v1 - v0) * (t - t0) / (t1 - t0)
     }
 
+    /// Whether `t_s` is the last sample's time, to the rounding of a sum
+    /// of sample periods (10⁻⁹ relative): a controller that looks one
+    /// period ahead from its last sample computes `t + T`, which can land
+    /// an ulp past the end of a cycle that ends at speed.
+    fn at_end(&self, t_s: f64) -> bool {
+        let end = self.end_s();
+        t_s >= end && t_s - end <= END_ROUNDING * end.abs().max(1.0)
+    }
+
     /// Target speed at time `t_s`, m/s, by linear interpolation between
     /// samples.
     ///
     /// Before the first sample the first speed holds (clamped); at the last
-    /// sample it is the last speed, and after it 0 (the trace is over, the
-    /// vehicle stands). A NaN time gives NaN.
+    /// sample (to 10⁻⁹ relative) it is the last speed, and after it 0 (the
+    /// trace is over, the vehicle stands). A NaN time gives NaN.
     pub fn speed_at(&self, t_s: f64) -> f64 {
         if t_s.is_nan() {
             return f64::NAN;
@@ -291,7 +304,7 @@ impl DriveCycle {
         match segment {
             Some(i) => self.interpolate(&self.speed_mps, i, t_s),
             None if t_s < self.start_s() => self.speed_mps[0],
-            None if t_s == self.end_s() => self.speed_mps[self.speed_mps.len() - 1],
+            None if self.at_end(t_s) => self.speed_mps[self.speed_mps.len() - 1],
             None => 0.0,
         }
     }
@@ -573,6 +586,21 @@ impl fmt::Display for CycleStats {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_look_ahead_an_ulp_past_the_end_reads_the_last_speed() {
+        // A window that ends at 12 m/s (times as a file writes them),
+        // looked at one 0.1 s period ahead from its last sample but one:
+        // 0.2 + 0.1 rounds past 0.3.
+        let time_s = vec![0.0, 0.1, 0.2, 0.3];
+        let c = DriveCycle::new("window", time_s, vec![12.0; 4], vec![0.0; 4]).unwrap();
+        let t = 0.2 + 0.1;
+        assert!(t > c.end_s(), "the sum rounds past the end: {t}");
+        assert_eq!(c.speed_at(t), 12.0);
+        assert_eq!(c.speed_at_cursor(t, &mut CycleCursor::default()), 12.0);
+        // A sample period past the end the trace is over.
+        assert_eq!(c.speed_at(c.end_s() + 1e-3), 0.0);
+    }
 
     #[test]
     fn cursor_look_ups_are_the_binary_searches_bit_for_bit() {
