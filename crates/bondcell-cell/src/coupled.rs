@@ -40,6 +40,44 @@ pub fn cell_meters(vehicle: &VehicleSpec) -> Vec<(&'static str, &'static str)> {
 /// shaft torque.
 const CELL_MEASURED: [&str; 3] = ["shaft.f", "angle.q", "shaft.e"];
 
+/// The plant's signals a cell run drives and reads, resolved from their
+/// names once, when the model is built ([`CellModel::new`]): the run and
+/// its cell controller index with these.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CellHandles {
+    /// Input: the cell machine's torque command `T_cell_cmd`.
+    pub command: usize,
+    /// Output: the shaft speed `shaft.f` (rad/s).
+    pub shaft_speed: usize,
+    /// Output: the shaft torque `shaft.e` (N·m).
+    pub shaft_torque: usize,
+    /// Output: the encoder's angle `angle.q` (rad).
+    pub angle: usize,
+    /// Output: the cell machine's torque `machine.e` (N·m).
+    pub machine_torque: usize,
+    /// State: the cell rotor's angular momentum `Jcell.p`.
+    pub rotor_momentum: usize,
+}
+
+impl CellHandles {
+    /// The handles of `plant` (a powertrain-on-cell plant); an error
+    /// names the first signal it lacks.
+    pub fn resolve(plant: &Plant) -> Result<CellHandles, CellError> {
+        let missing = |name: &'static str| CellError::MissingSignal { name };
+        let out = |name: &'static str| plant.output_index(name).ok_or(missing(name));
+        Ok(CellHandles {
+            command: plant
+                .input_index("T_cell_cmd")
+                .ok_or(missing("T_cell_cmd"))?,
+            shaft_speed: out("shaft.f")?,
+            shaft_torque: out("shaft.e")?,
+            angle: out("angle.q")?,
+            machine_torque: out("machine.e")?,
+            rotor_momentum: plant.state_index("Jcell.p").ok_or(missing("Jcell.p"))?,
+        })
+    }
+}
+
 /// Why a cell run failed.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -323,6 +361,9 @@ pub struct CellModel {
     vehicle: VehicleSpec,
     cell: CellSpec,
     plant: Plant,
+    handles: CellHandles,
+    /// The powertrain's start ([`initial_state_on_cell`]), the rotor at rest.
+    start: Vec<f64>,
 }
 
 /// The cell run alone (without the road reference).
@@ -359,10 +400,15 @@ impl CellModel {
         for (state, power) in cell_meters(vehicle) {
             builder = builder.integrate(state, power);
         }
+        let plant = builder.build()?;
+        let handles = CellHandles::resolve(&plant)?;
+        let start = initial_state_on_cell(vehicle, &plant)?;
         Ok(CellModel {
             vehicle: vehicle.clone(),
             cell: cell.clone(),
-            plant: builder.build()?,
+            plant,
+            handles,
+            start,
         })
     }
 
@@ -371,21 +417,23 @@ impl CellModel {
         &self.plant
     }
 
+    /// The plant's signals the run drives and reads, resolved once.
+    pub fn handles(&self) -> CellHandles {
+        self.handles
+    }
+
+    /// The states a run starts from before the cell rotor is set to the
+    /// cycle's first speed ([`initial_state_on_cell`]).
+    pub fn initial_state(&self) -> &[f64] {
+        &self.start
+    }
+
     /// Drive `cycle` on the cell.
     pub fn run(&self, cycle: &DriveCycle, options: &CellOptions) -> Result<CellOnly, CellError> {
         let (vehicle, cell) = (&self.vehicle, &self.cell);
         let mut plant = self.plant.clone();
-        let command = plant
-            .input_index("T_cell_cmd")
-            .ok_or(CellError::MissingSignal { name: "T_cell_cmd" })?;
-        let out = |n: &'static str| {
-            plant
-                .output_names()
-                .iter()
-                .position(|o| o == n)
-                .ok_or(CellError::MissingSignal { name: n })
-        };
-        let (speed, torque, angle) = (out("shaft.f")?, out("shaft.e")?, out("angle.q")?);
+        let h = self.handles;
+        let (speed, torque, angle, command) = (h.shaft_speed, h.shaft_torque, h.angle, h.command);
         let ctl =
             CellController::new(controller_config(vehicle, cell)).map_err(CellError::Controller)?;
         // An encoder's differenced counts are the mean speed over the last
@@ -422,13 +470,9 @@ impl CellModel {
         plant.set_inputs(&u0)?;
         // The powertrain's own states as on the road; the cell's rotor
         // at the cycle's first speed in place of the car.
-        let mut x0 = initial_state_on_cell(vehicle, &plant)?;
-        let ip = plant
-            .state_names()
-            .iter()
-            .position(|s| s == "Jcell.p")
-            .ok_or(CellError::MissingSignal { name: "Jcell.p" })?;
-        x0[ip] = cell.machine.inertia * cycle.speed_at(0.0) / vehicle.body.wheel_radius;
+        let mut x0 = self.start.clone();
+        x0[h.rotor_momentum] =
+            cell.machine.inertia * cycle.speed_at(0.0) / vehicle.body.wheel_radius;
         let mut sim = Simulation::new(plant, options.vehicle.method, 0.0, &x0)?;
         // The ECU first: the cell's torque sensor then reads what it commanded.
         let trace = sim.run(
@@ -504,7 +548,15 @@ fn finish_on_cell(
         cell_commands,
     } = model.run(cycle, options)?;
     let comparison = compare(&road.trace, &trace);
-    let energy = cell_energy(&trace, &cell.grid);
+    // The cell trace's columns from the handles: states, then outputs.
+    let (h, n) = (model.handles, model.plant.state_count());
+    let energy = energy_of(
+        &trace.time,
+        &trace.column_at(n + h.machine_torque),
+        &trace.column_at(n + h.shaft_speed),
+        &trace.column_at(n + h.shaft_torque),
+        &cell.grid,
+    );
     Ok(CellRun {
         trace,
         decisions,
@@ -519,11 +571,19 @@ fn finish_on_cell(
 /// the grid path: absorbing, the machine returns P·η to the grid; driving,
 /// it draws P/η.
 pub fn cell_energy(trace: &Trace, grid: &GridPath) -> CellEnergy {
-    let t = &trace.time;
-    let (e, f) = (
-        trace.column("machine.e").unwrap_or_default(),
-        trace.column("shaft.f").unwrap_or_default(),
-    );
+    let col = |name: &str| trace.column(name).unwrap_or_default();
+    energy_of(
+        &trace.time,
+        &col("machine.e"),
+        &col("shaft.f"),
+        &col("shaft.e"),
+        grid,
+    )
+}
+
+/// [`cell_energy`] of the columns: time `t`, the machine's torque `e`, the
+/// shaft's speed `f` and torque `te`.
+fn energy_of(t: &[f64], e: &[f64], f: &[f64], te: &[f64], grid: &GridPath) -> CellEnergy {
     let eta = grid_efficiency(grid);
     let (mut absorbed, mut delivered) = (0.0, 0.0);
     for k in 1..t.len().min(e.len()).min(f.len()) {
@@ -537,7 +597,6 @@ pub fn cell_energy(trace: &Trace, grid: &GridPath) -> CellEnergy {
     // What the powertrain delivered into the shaft, counting only the
     // intervals it drove the cell (kinetic energy handed back by the
     // emulated vehicle is not the powertrain's output).
-    let te = trace.column("shaft.e").unwrap_or_default();
     let mut output = 0.0;
     for k in 1..t.len().min(te.len()).min(f.len()) {
         let (p0, p1) = (te[k - 1] * f[k - 1], te[k] * f[k]);

@@ -9,8 +9,8 @@ mod models;
 
 pub use coupled::{
     cell_energy, cell_meters, compare, controller_config, grid_efficiency, initial_state_on_cell,
-    road_target, run_compiled_on_cell, run_on_cell, CellEnergy, CellError, CellModel, CellOnly,
-    CellOptions, CellRun, Comparison, GridPath, LimitReport, SpeedSensor,
+    road_target, run_compiled_on_cell, run_on_cell, CellEnergy, CellError, CellHandles, CellModel,
+    CellOnly, CellOptions, CellRun, Comparison, GridPath, LimitReport, SpeedSensor,
 };
 pub use derive::{derive_law, ControlLaw, DeriveError};
 pub use models::{add_cell, cell_for_law, powertrain_on_cell, road_for_law, LOSS_FADE_SPEED};
@@ -27,7 +27,8 @@ mod rig;
 pub use rig::{
     add_induction_machine, fig11, fig12, initial_state, peak_road_power, rig_controller, rig_graph,
     rig_plant, road_graph, road_torque_along, run_rig, run_road, CellLoop, CellRecord, CurrentLoop,
-    DcMachine, DriveLoop, DriveRecord, InductionMachine, InverseGamma, RigConfig, RigEnergy,
-    RigError, RigEstimates, RigMechanics, RigRun, RigSensor, RigSummary, Scaling, SteadyState,
-    VoltsPerHertz, RIG_INPUTS, RIG_METERS, RIG_OUTPUTS, TRANSIENT_STEP, TRANSIENT_WINDOW,
+    DcMachine, DriveHandles, DriveLoop, DriveRecord, InductionMachine, InverseGamma, RigConfig,
+    RigEnergy, RigError, RigEstimates, RigHandles, RigMechanics, RigRun, RigSensor, RigSummary,
+    Scaling, SteadyState, VoltsPerHertz, RIG_INPUTS, RIG_METERS, RIG_OUTPUTS, TRANSIENT_STEP,
+    TRANSIENT_WINDOW,
 };

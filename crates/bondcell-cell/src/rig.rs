@@ -63,7 +63,9 @@ mod machine;
 mod run;
 
 pub use config::{peak_road_power, RigConfig, RigEstimates, RigSensor, Scaling, VoltsPerHertz};
-pub use control::{CellLoop, CellRecord, CurrentLoop, DriveLoop, DriveRecord};
+pub use control::{
+    CellLoop, CellRecord, CurrentLoop, DriveHandles, DriveLoop, DriveRecord, RigHandles,
+};
 pub use figures::{fig11, fig12};
 pub use graph::{
     add_induction_machine, rig_graph, road_graph, RIG_INPUTS, RIG_METERS, RIG_OUTPUTS,

@@ -10,8 +10,8 @@ use std::f64::consts::PI;
 use std::sync::OnceLock;
 
 use bondcell_cell::{
-    fig11, fig12, rig_plant, road_torque_along, run_rig, run_road, CurrentLoop, RigConfig, RigRun,
-    Scaling,
+    fig11, fig12, rig_plant, road_torque_along, run_rig, run_road, CurrentLoop, RigConfig,
+    RigHandles, RigRun, Scaling,
 };
 use bondcell_cycles::StandardCycle;
 use bondcell_sim::{Controller, Method, Simulation};
@@ -180,7 +180,8 @@ fn armature_current_loop_settles_within_its_bandwidth() {
             .iter()
             .position(|s| s == "Jrig.p")
             .unwrap()] = 1e6 * speed;
-        let mut current = CurrentLoop::new(&cfg, &plant).unwrap();
+        let handles = RigHandles::resolve(&plant).unwrap();
+        let mut current = CurrentLoop::new(&cfg, &handles).unwrap();
         let w_c = current.bandwidth();
         assert!((w_c - 2.0 * PI * 300.0).abs() < 1e-9);
         let (kp, ki) = current.gains();

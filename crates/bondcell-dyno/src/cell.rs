@@ -301,10 +301,12 @@ pub fn plant_graph(plant: &CellPlant) -> Result<BondGraph, CellError> {
 }
 
 /// The compiled plant: state `I1cell.p`, inputs `T_pwt`, `T_cell`,
-/// outputs speed and shaft torque.
+/// outputs speed and shaft torque, each resolved to its index once, here.
 #[derive(Clone, Debug)]
 pub(crate) struct CompiledCell {
     pub plant: Plant,
+    /// State: the rotor's momentum `I1cell.p`.
+    pub momentum: usize,
     pub speed: usize,
     pub torque: usize,
     pub t_pwt: usize,
@@ -320,9 +322,7 @@ pub(crate) fn compile(plant: &CellPlant) -> Result<CompiledCell, CellError> {
         .build()?;
     let out = |name: &'static str| {
         compiled
-            .output_names()
-            .iter()
-            .position(|o| o == name)
+            .output_index(name)
             .ok_or(CellError::MissingVariable {
                 kind: "output",
                 name,
@@ -336,7 +336,14 @@ pub(crate) fn compile(plant: &CellPlant) -> Result<CompiledCell, CellError> {
                 name,
             })
     };
+    let momentum = compiled
+        .state_index("I1cell.p")
+        .ok_or(CellError::MissingVariable {
+            kind: "state",
+            name: "I1cell.p",
+        })?;
     Ok(CompiledCell {
+        momentum,
         speed: out("I1cell.f")?,
         torque: out("PWT.e")?,
         t_pwt: input("T_pwt")?,
@@ -583,16 +590,7 @@ impl CellUnderTest {
             reads: [compiled.speed],
         };
         let mut x0 = vec![0.0; compiled.plant.state_count()];
-        let p = compiled
-            .plant
-            .state_names()
-            .iter()
-            .position(|s| s == "I1cell.p")
-            .ok_or(CellError::MissingVariable {
-                kind: "state",
-                name: "I1cell.p",
-            })?;
-        x0[p] = self.plant.inertia * test.initial_speed;
+        x0[compiled.momentum] = self.plant.inertia * test.initial_speed;
         let method = Method::Rk4 {
             h: period / STEPS_PER_SAMPLE,
         };

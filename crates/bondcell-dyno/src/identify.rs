@@ -344,14 +344,7 @@ impl SyntheticDrive {
             log: DriveLog::default(),
         };
         let mut x0 = vec![0.0; compiled.plant.state_count()];
-        if let Some(p) = compiled
-            .plant
-            .state_names()
-            .iter()
-            .position(|s| s == "I1cell.p")
-        {
-            x0[p] = self.plant.inertia * self.cycle.speed_at(0.0) / self.wheel_radius;
-        }
+        x0[compiled.momentum] = self.plant.inertia * self.cycle.speed_at(0.0) / self.wheel_radius;
         let mut sim = Simulation::new(compiled.plant, Method::Rk4 { h: period / 20.0 }, 0.0, &x0)?;
         let end = self.cycle.duration_s();
         sim.run(end, end, &mut [&mut drive])?;

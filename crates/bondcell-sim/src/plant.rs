@@ -584,6 +584,25 @@ impl Plant {
         self.model.input_names.iter().position(|n| n == name)
     }
 
+    /// Index of a named output in [`Plant::output_names`] (the order of a
+    /// controller's `y`): look it up once, when the model is built, and
+    /// index with it in the run loops.
+    pub fn output_index(&self, name: &str) -> Option<usize> {
+        self.model.output_names.iter().position(|n| n == name)
+    }
+
+    /// Index of a named state in [`Plant::state_names`].
+    pub fn state_index(&self, name: &str) -> Option<usize> {
+        self.model.state_names.iter().position(|n| n == name)
+    }
+
+    /// The column of a named output in the [`Trace`](crate::Trace) of a run
+    /// of this plant (states, outputs, inputs: the output's index after
+    /// the states), for [`Trace::column_at`](crate::Trace::column_at).
+    pub fn output_column(&self, name: &str) -> Option<usize> {
+        self.output_index(name).map(|i| self.model.n_states + i)
+    }
+
     /// Hold these input values until the next call.
     pub fn set_inputs(&mut self, u: &[f64]) -> Result<(), SimError> {
         if u.len() != self.model.n_given {
@@ -708,7 +727,7 @@ impl Plant {
                     *s = -r;
                 }
                 work.matrix.copy_from_slice(jac);
-                if !crate::linalg::solve_in_place(&mut work.matrix, &mut work.step, n) {
+                if !bondcell_math::dense::solve_in_place(&mut work.matrix, &mut work.step, n) {
                     break;
                 }
                 for (k, &i) in block.unknowns.iter().enumerate() {

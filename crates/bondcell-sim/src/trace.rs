@@ -37,8 +37,20 @@ impl Trace {
 
     /// The values of one column over time.
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
-        let i = self.names.iter().position(|n| n == name)?;
-        Some(self.rows.iter().map(|r| r[i]).collect())
+        self.column_index(name).map(|i| self.column_at(i))
+    }
+
+    /// Index of a named column in [`Trace::names`] (and in each row), for
+    /// [`Trace::column_at`]: resolved once, not per sample.
+    pub fn column_index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// The values of column `i` (an index into [`Trace::names`]) over
+    /// time (up to the first row too short to hold it: none in a run's
+    /// trace).
+    pub fn column_at(&self, i: usize) -> Vec<f64> {
+        self.rows.iter().map_while(|r| r.get(i).copied()).collect()
     }
 
     /// The trace as CSV: a header row `t,<names>`, SI units, one row per

@@ -2,7 +2,7 @@
 //! [`PathChoice`] resolves to: the one way `bondcell vehicle`,
 //! `bondcell cell`, the jobs of a sweep and the Python package run them.
 
-use bondcell_cell::{initial_state_on_cell, run_compiled_on_cell, CellModel, CellOptions, CellRun};
+use bondcell_cell::{run_compiled_on_cell, CellModel, CellOptions, CellRun};
 use bondcell_cycles::DriveCycle;
 use bondcell_sim::Method;
 use bondcell_spec::{CellSpec, VehicleSpec};
@@ -195,7 +195,7 @@ pub fn cell_model_and_path(
 ) -> Result<(CellModel, RunPath), JobError> {
     let model = CellModel::new(vehicle, cell, choice.backend()).map_err(run_failed)?;
     let mut plant = model.plant().clone();
-    let x0 = initial_state_on_cell(vehicle, &plant).map_err(run_failed)?;
+    let x0 = model.initial_state().to_vec();
     let period = cell.period().min(vehicle.control.period);
     let path = choice.resolve(&mut plant, &x0, period, cycle.duration_s());
     Ok((model, path))

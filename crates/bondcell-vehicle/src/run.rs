@@ -338,9 +338,7 @@ pub fn initial_state(
     let mut x0 = vec![0.0; plant.state_count()];
     let index = |name: &'static str| {
         plant
-            .state_names()
-            .iter()
-            .position(|n| n == name)
+            .state_index(name)
             .ok_or(VehicleError::MissingSignal { name })
     };
     // On the test cell there is no car: its state is the cell rotor's,

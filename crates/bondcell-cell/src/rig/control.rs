@@ -52,6 +52,70 @@ pub(crate) fn input(plant: &Plant, name: &str) -> Result<usize, RigError> {
         })
 }
 
+/// The signals of a plant that the induction machine's drive reads and
+/// drives, resolved from their names once, when the plant is built: the
+/// drive's loop indexes with these.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DriveHandles {
+    /// Output: the shaft speed (rad/s).
+    pub speed: usize,
+    /// Output: the shaft angle (rad).
+    pub angle: usize,
+    /// Input: the stator voltage `v_s` (V).
+    pub stator_voltage: usize,
+    /// Input: the inverter's electrical frequency `w_e` (rad/s).
+    pub frequency: usize,
+}
+
+impl DriveHandles {
+    /// The drive's signals on the rig's plant ([`rig_graph`](super::rig_graph)):
+    /// speed `Jrig.f`, angle `angle.q`.
+    pub fn rig(plant: &Plant) -> Result<DriveHandles, RigError> {
+        DriveHandles::named(plant, "Jrig.f", "angle.q")
+    }
+
+    /// The drive's signals on the simple model ([`road_graph`](super::road_graph)):
+    /// speed `shaft.f`, angle `angle.q`.
+    pub fn road(plant: &Plant) -> Result<DriveHandles, RigError> {
+        DriveHandles::named(plant, "shaft.f", "angle.q")
+    }
+
+    /// The drive's signals on any plant with the induction machine's
+    /// inputs `v_s`, `w_e`, the speed and angle the named outputs.
+    pub fn named(plant: &Plant, speed: &str, angle: &str) -> Result<DriveHandles, RigError> {
+        Ok(DriveHandles {
+            speed: output(plant, speed)?,
+            angle: output(plant, angle)?,
+            stator_voltage: input(plant, "v_s")?,
+            frequency: input(plant, "w_e")?,
+        })
+    }
+}
+
+/// The rig plant's signals its loops read and drive, resolved from their
+/// names once, when the plant is built ([`RigHandles::resolve`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RigHandles {
+    /// The induction machine's drive.
+    pub drive: DriveHandles,
+    /// Output: the DC machine's armature current `La.f` (A).
+    pub armature_current: usize,
+    /// Input: the DC machine's armature voltage `v_a` (V).
+    pub armature_voltage: usize,
+}
+
+impl RigHandles {
+    /// The handles of the rig's plant ([`rig_plant`](super::rig_plant));
+    /// an error names the first signal it lacks.
+    pub fn resolve(plant: &Plant) -> Result<RigHandles, RigError> {
+        Ok(RigHandles {
+            drive: DriveHandles::rig(plant)?,
+            armature_current: output(plant, "La.f")?,
+            armature_voltage: input(plant, "v_a")?,
+        })
+    }
+}
+
 /// A speed measurement as a controller takes it at its samples.
 #[derive(Clone, Debug)]
 pub(crate) struct SpeedMeter {
@@ -182,20 +246,19 @@ pub struct DriveLoop {
 }
 
 impl DriveLoop {
-    /// The drive of `config` on `plant` (the plant of [`rig_graph`](super::rig_graph)).
-    pub fn new(config: &RigConfig, plant: &Plant) -> Result<DriveLoop, RigError> {
-        DriveLoop::with_outputs(config, plant, "Jrig.f", "angle.q", config.sensor)
+    /// The drive of `config` on the rig's plant, its signals `handles`
+    /// ([`RigHandles::resolve`]), through the configured sensor.
+    pub fn new(config: &RigConfig, handles: &RigHandles) -> Result<DriveLoop, RigError> {
+        DriveLoop::with_sensor(config, &handles.drive, config.sensor)
     }
 
     /// The drive of `config` on any plant with the induction machine's
-    /// inputs `v_s`, `w_e`, reading the shaft speed and angle from the
-    /// named outputs through `sensor` (the simple model of Fig. 12 runs the
-    /// same drive on the road).
-    pub fn with_outputs(
+    /// inputs, its signals `handles`, reading the shaft speed and angle
+    /// through `sensor` (the simple model of Fig. 12 runs the same drive on
+    /// the road).
+    pub fn with_sensor(
         config: &RigConfig,
-        plant: &Plant,
-        speed: &str,
-        angle: &str,
+        handles: &DriveHandles,
         sensor: RigSensor,
     ) -> Result<DriveLoop, RigError> {
         let j = config.vehicle_inertia();
@@ -250,10 +313,10 @@ impl DriveLoop {
             machine,
             law: config.volts_per_hertz,
             v_max: config.max_stator_voltage,
-            speed: output(plant, speed)?,
-            angle: output(plant, angle)?,
-            in_v: input(plant, "v_s")?,
-            in_w: input(plant, "w_e")?,
+            speed: handles.speed,
+            angle: handles.angle,
+            in_v: handles.stator_voltage,
+            in_w: handles.frequency,
             decimation: decimation(config.dt_out, config.speed_period),
             count: 0,
             log: Vec::new(),
@@ -367,7 +430,7 @@ impl CellLoop {
     pub(crate) fn new(
         ctl: CellController,
         config: &RigConfig,
-        plant: &Plant,
+        handles: &RigHandles,
         bus: Rc<RefCell<Bus>>,
     ) -> Result<CellLoop, RigError> {
         Ok(CellLoop {
@@ -377,9 +440,9 @@ impl CellLoop {
             bus,
             k: config.dc.machine_constant,
             i_max: config.dc.max_current(),
-            speed: output(plant, "Jrig.f")?,
-            angle: output(plant, "angle.q")?,
-            current: output(plant, "La.f")?,
+            speed: handles.drive.speed,
+            angle: handles.drive.angle,
+            current: handles.armature_current,
             decimation: decimation(config.dt_out, config.cell_period),
             count: 0,
             log: Vec::new(),
@@ -444,8 +507,9 @@ pub struct CurrentLoop {
 }
 
 impl CurrentLoop {
-    /// The current loop of `config` on `plant` (the plant of [`rig_graph`](super::rig_graph)).
-    pub fn new(config: &RigConfig, plant: &Plant) -> Result<CurrentLoop, RigError> {
+    /// The current loop of `config` on the rig's plant, its signals
+    /// `handles` ([`RigHandles::resolve`]).
+    pub fn new(config: &RigConfig, handles: &RigHandles) -> Result<CurrentLoop, RigError> {
         let dc = &config.dc;
         let w_c = 2.0 * PI * config.current_bandwidth_hz;
         let pi = Pi::new(
@@ -463,8 +527,8 @@ impl CurrentLoop {
             pi,
             bus: Rc::new(RefCell::new(Bus::default())),
             k: dc.machine_constant,
-            current: output(plant, "La.f")?,
-            in_v: input(plant, "v_a")?,
+            current: handles.armature_current,
+            in_v: handles.armature_voltage,
             bandwidth: w_c,
         })
     }

@@ -8,7 +8,9 @@ use bondcell_cellctl::{CellController, CellMachine, Config, Loss, SpeedSignal, T
 use bondcell_sim::{write_atomically, Method, Plant, Simulation, Trace};
 
 use super::config::{RigConfig, RigSensor, VoltsPerHertz};
-use super::control::{input, CellLoop, CellRecord, CurrentLoop, DriveLoop, DriveRecord};
+use super::control::{
+    input, CellLoop, CellRecord, CurrentLoop, DriveHandles, DriveLoop, DriveRecord, RigHandles,
+};
 use super::graph::{rig_graph, road_graph, RIG_METERS, RIG_OUTPUTS};
 use super::RigError;
 use crate::models::road_for_law;
@@ -384,13 +386,14 @@ pub fn run_rig(config: &RigConfig) -> Result<RigRun, RigError> {
     check(config)?;
     let mut plant = rig_plant(config)?;
     let speed0 = config.cycle.speed_at(config.cycle.start_s()) / config.scaling.wheel_radius;
+    let handles = RigHandles::resolve(&plant)?;
     let x0 = initial_state(config, &plant, speed0)?;
     let mut u0 = vec![0.0; plant.input_names().len()];
-    u0[input(&plant, "w_e")?] = config.induction.np() * speed0;
+    u0[handles.drive.frequency] = config.induction.np() * speed0;
     plant.set_inputs(&u0)?;
-    let mut drive = DriveLoop::new(config, &plant)?;
-    let mut current = CurrentLoop::new(config, &plant)?;
-    let mut cell = CellLoop::new(rig_controller(config)?, config, &plant, current.bus())?;
+    let mut drive = DriveLoop::new(config, &handles)?;
+    let mut current = CurrentLoop::new(config, &handles)?;
+    let mut cell = CellLoop::new(rig_controller(config)?, config, &handles, current.bus())?;
     let mut sim = Simulation::new(plant, Method::Rk4 { h: config.step }, 0.0, &x0)?;
     let duration = config.cycle.duration_s();
     // At common instants: the drive, then the cell controller (its current
@@ -429,12 +432,12 @@ pub fn run_road(config: &RigConfig) -> Result<Trace, RigError> {
         .backend(config.backend.clone())
         .build()?;
     let speed0 = config.cycle.speed_at(config.cycle.start_s()) / config.scaling.wheel_radius;
+    let handles = DriveHandles::road(&plant)?;
     let x0 = initial_state(config, &plant, speed0)?;
     let mut u0 = vec![0.0; plant.input_names().len()];
-    u0[input(&plant, "w_e")?] = config.induction.np() * speed0;
+    u0[handles.frequency] = config.induction.np() * speed0;
     plant.set_inputs(&u0)?;
-    let mut drive =
-        DriveLoop::with_outputs(config, &plant, "shaft.f", "angle.q", RigSensor::Ideal)?;
+    let mut drive = DriveLoop::with_sensor(config, &handles, RigSensor::Ideal)?;
     let mut sim = Simulation::new(plant, Method::Rk4 { h: config.step }, 0.0, &x0)?;
     Ok(sim.run(config.cycle.duration_s(), config.dt_out, &mut [&mut drive])?)
 }
