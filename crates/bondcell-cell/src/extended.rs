@@ -68,10 +68,10 @@
 mod figure;
 mod linear;
 mod map;
-mod matrix;
 mod model;
 mod sim;
 
+pub use bondcell_math::dense::{zoh, Mat};
 pub use figure::stability_figure;
 pub use linear::{
     close_loop, continuous_plant, inner_loop, modes, road_load, AppliedTorque, ClosedLoop,
@@ -83,7 +83,6 @@ pub use map::{
     MapConfig, MapPoint, MapRecord, ObserverTau, PointLoop, PointModes, StabilityMap, Variant,
     VirtualGains, MAP_RATES,
 };
-pub use matrix::{zoh, Mat};
 pub use model::{
     extended_cell, fig8b, two_mass_resonance, CellDrive, CurrentLoop, DcMachine, ExtendedSpec,
     Layout, Shaft, SHAFT_DAMPING_RATIO,
@@ -103,7 +102,47 @@ pub enum ExtendedError {
     /// Compiling, linearising or simulating.
     #[error("the extended cell simulation failed: {0}")]
     Simulation(#[from] bondcell_sim::SimError),
-    /// Settings.
-    #[error("{0}")]
-    Settings(String),
+    /// The extended cell's plant lacks a signal the analysis reads (a
+    /// defect of the graph, reported rather than panicking).
+    #[error("the extended cell's plant has no {kind} `{name}`")]
+    NoSignal {
+        /// `input`, `output`.
+        kind: &'static str,
+        /// The signal.
+        name: String,
+    },
+    /// A state the step test does not know how to start.
+    #[error("the extended cell's plant has a state `{0}` the step test cannot start")]
+    UnexpectedState(String),
+    /// A cell period that is not a positive number of seconds.
+    #[error("the cell period must be a positive number of seconds, not {0}")]
+    PeriodNotPositive(f64),
+    /// A current loop not at a whole multiple of the cell's rate.
+    #[error("the current loop at {current_rate} Hz must run at a whole multiple of the cell rate {cell_rate} Hz")]
+    CurrentRate {
+        /// The current loop's rate (Hz).
+        current_rate: f64,
+        /// The cell controller's rate (Hz).
+        cell_rate: f64,
+    },
+    /// The linear analysis of a cell loss that is not viscous.
+    #[error("the linear analysis takes a viscous cell loss, not {0:?}")]
+    LossNotViscous(bondcell_cellctl::Loss),
+    /// The cell controller refuses its configuration.
+    #[error("cell controller at {rate} Hz: {source}")]
+    Controller {
+        /// The controller's rate (Hz).
+        rate: f64,
+        /// Why.
+        source: bondcell_cellctl::ConfigError,
+    },
+    /// A two-mass controller without its observer.
+    #[error("the two-mass cell controller has no observer to linearise")]
+    NoTwoMassObserver,
+    /// The QR iteration for the closed loop's eigenvalues did not converge.
+    #[error("the eigenvalue iteration of the closed loop did not converge")]
+    Eigenvalues,
+    /// A closed loop without states.
+    #[error("the closed loop has no modes (no states)")]
+    NoModes,
 }

@@ -126,9 +126,10 @@ fn newton(
         }
         let mut a = j.to_vec();
         let mut b: Vec<f64> = r.iter().map(|x| -x).collect();
-        let dx = solve_dense(&mut a, &mut b, n)
-            .ok_or_else(|| EvalError::Singular { unknowns: names() })?;
-        for (u, d) in block.unknowns.iter().zip(dx) {
+        if !bondcell_math::dense::solve_in_place(&mut a, &mut b, n) {
+            return Err(EvalError::Singular { unknowns: names() });
+        }
+        for (u, d) in block.unknowns.iter().zip(&b) {
             v[u.index()] += d;
         }
         if it == 59 {
@@ -144,11 +145,4 @@ fn newton(
 
 fn pool_name(pool: &bondcell_expr::ExprPool, s: bondcell_expr::Symbol) -> String {
     pool.symbol_name(s).to_string()
-}
-
-/// Gaussian elimination with partial pivoting
-/// ([`bondcell_math::dense::solve_in_place`]); `None` when singular or not
-/// finite.
-pub(crate) fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) -> Option<Vec<f64>> {
-    bondcell_math::dense::solve_in_place(a, b, n).then(|| b.to_vec())
 }

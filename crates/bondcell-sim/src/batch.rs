@@ -135,11 +135,13 @@ pub fn run_batch(
             .collect();
         let (index, plants): (Vec<usize>, Vec<Plant>) = chunk.into_iter().unzip();
         for (i, r) in index.iter().zip(shape.lockstep(plants, &starts)) {
-            out[*i] = Some(r.or_else(|_| run_single(model, &sets[*i], settings)));
+            out[*i] = Some(r.map_or_else(|| run_single(model, &sets[*i], settings), Ok));
         }
     }
+    // Every run has its result by now; one without would run alone.
     out.into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(SimError::Settings("a batch run was lost".into()))))
+        .zip(sets)
+        .map(|(r, set)| r.unwrap_or_else(|| run_single(model, set, settings)))
         .collect()
 }
 
@@ -158,7 +160,9 @@ struct Lane {
     dense: Dense,
     trace: Trace,
     y: Vec<f64>,
-    failed: Option<SimError>,
+    /// A value went non-finite or an output failed: the lane's run is
+    /// repeated alone, which reports why.
+    failed: bool,
 }
 
 /// The right-hand sides of all lanes at `t`, the points `point(l)`.
@@ -186,8 +190,8 @@ impl Rates<'_> {
             for (i, d) in dx[l].iter_mut().enumerate() {
                 *d = self.regs[self.shape.tape.output_register(i)][l];
             }
-            if lane.failed.is_none() && dx[l].iter().any(|v| !v.is_finite()) {
-                lane.failed = Some(SimError::Settings("a rate is not finite".into()));
+            if !lane.failed && dx[l].iter().any(|v| !v.is_finite()) {
+                lane.failed = true;
             }
         }
     }
@@ -197,7 +201,8 @@ impl Shape<'_> {
     /// The runs of `plants` (at most [`LANES`]) from `starts`, in lockstep:
     /// the steps, stop landing and output recording of
     /// [`Simulation::run`] without controllers, sampled signals or events.
-    fn lockstep(&self, plants: Vec<Plant>, starts: &[&[f64]]) -> Vec<Result<Trace, SimError>> {
+    /// `None` for a lane that failed.
+    fn lockstep(&self, plants: Vec<Plant>, starts: &[&[f64]]) -> Vec<Option<Trace>> {
         let n = self.n_states;
         let s = self.settings;
         let mut lanes: Vec<Lane> = plants
@@ -218,7 +223,7 @@ impl Shape<'_> {
                         dopri: false,
                     },
                     trace: Trace::new(names),
-                    failed: None,
+                    failed: false,
                 }
             })
             .collect();
@@ -315,10 +320,7 @@ impl Shape<'_> {
         }
         lanes
             .into_iter()
-            .map(|l| match l.failed {
-                Some(e) => Err(e),
-                None => Ok(l.trace),
-            })
+            .map(|l| (!l.failed).then_some(l.trace))
             .collect()
     }
 }
@@ -335,7 +337,7 @@ fn stage(points: &mut [Vec<f64>], lanes: &[Lane], c: f64, k: &[Vec<f64>]) {
 /// Record a row at `t` of the lane's state, or of its step's interpolant
 /// at `inside` when given.
 fn record(lane: &mut Lane, t: f64, inside: Option<f64>) {
-    if lane.failed.is_some() {
+    if lane.failed {
         return;
     }
     let Lane {
@@ -352,7 +354,7 @@ fn record(lane: &mut Lane, t: f64, inside: Option<f64>) {
     }
     match plant.outputs(t, &row, y) {
         Ok(()) => trace.push(t, &row, y, plant.inputs()),
-        Err(e) => *failed = Some(e),
+        Err(_) => *failed = true,
     }
 }
 

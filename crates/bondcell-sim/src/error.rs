@@ -72,9 +72,129 @@ pub enum SimError {
         /// The values' kind and names, ` inputs (a, b)`.
         names: String,
     },
-    /// Bad settings (negative step, end before start, wrong vector length).
-    #[error("{0}")]
-    Settings(String),
+    /// A fixed step that is not a positive number of seconds.
+    #[error("{method}: the step must be a positive number of seconds, not {h}")]
+    StepNotPositive {
+        /// The method (`rk4`).
+        method: &'static str,
+        /// The step given (s).
+        h: f64,
+    },
+    /// Tolerances of an adaptive method that are not positive numbers.
+    #[error("{method}: tolerances must be positive numbers, not rtol = {rtol}, atol = {atol}")]
+    ToleranceNotPositive {
+        /// The method (`dopri5`, `stiff`).
+        method: &'static str,
+        /// Relative tolerance given.
+        rtol: f64,
+        /// Absolute tolerance given.
+        atol: f64,
+    },
+    /// A largest step of an adaptive method that is not positive.
+    #[error("{method}: the largest step must be positive, not {h_max} s")]
+    LargestStepNotPositive {
+        /// The method (`dopri5`, `stiff`).
+        method: &'static str,
+        /// The largest step given (s).
+        h_max: f64,
+    },
+    /// A start value of a state that is NaN or infinite.
+    #[error("initial value of {state} is not finite ({value})")]
+    InitialNotFinite {
+        /// The state's name.
+        state: String,
+        /// The value given.
+        value: f64,
+    },
+    /// A stop time before the simulation's current time.
+    #[error("stop time {stop} s is before the current time {now} s")]
+    StopBeforeNow {
+        /// The stop time asked for (s).
+        stop: f64,
+        /// The simulation's time (s).
+        now: f64,
+    },
+    /// An adaptive solver stepped by hand without a stop time.
+    #[error("{method}: set a stop time before stepping an adaptive solver")]
+    NoStopTime {
+        /// The method (`dopri5`, `stiff`).
+        method: &'static str,
+    },
+    /// Interpolation asked for outside the last step.
+    #[error("t = {t} s is outside the last step [{start}, {end}] s")]
+    OutsideStep {
+        /// The time asked for (s).
+        t: f64,
+        /// The step's start (s).
+        start: f64,
+        /// The step's end (s).
+        end: f64,
+    },
+    /// A controller whose period is not a positive number of seconds.
+    #[error("a controller's period must be a positive number of seconds, not {period}")]
+    ControllerPeriod {
+        /// The controller's period (s).
+        period: f64,
+    },
+    /// A controller sampled so often that the run would never finish.
+    #[error("a controller sampled every {period} s would run {count:.1e} times over {span} s (at most {max:.0e})")]
+    ControllerTooFrequent {
+        /// The controller's period (s).
+        period: f64,
+        /// How many samples the run would take.
+        count: f64,
+        /// The run's length (s).
+        span: f64,
+        /// The most samples a run takes.
+        max: f64,
+    },
+    /// A sampled signal taken so often that the run would never finish.
+    #[error("signal `{signal}` sampled every {period} s would be taken {count:.1e} times over {span} s (at most {max:.0e})")]
+    SignalTooFrequent {
+        /// The sampled signal.
+        signal: String,
+        /// Its period (s).
+        period: f64,
+        /// How many samples the run would take.
+        count: f64,
+        /// The run's length (s).
+        span: f64,
+        /// The most samples a run takes.
+        max: f64,
+    },
+    /// A channel of a linearisation that does not exist.
+    #[error("frequency response: input {input} of {inputs} or output {output} of {outputs} does not exist")]
+    NoChannel {
+        /// The input asked for (from 0).
+        input: usize,
+        /// How many inputs the linearisation has.
+        inputs: usize,
+        /// The output asked for (from 0).
+        output: usize,
+        /// How many outputs the linearisation has.
+        outputs: usize,
+    },
+    /// A period map of a model without sampled signals.
+    #[error("the model has no sampled signal: there is no sampling period to map over")]
+    NoSampledSignal,
+    /// A period map of signals sampled at different periods.
+    #[error("signal `{signal}` is sampled every {period} s, `{first}` every {first_period} s: the period map needs one period")]
+    PeriodsDiffer {
+        /// The first sampled signal.
+        first: String,
+        /// Its period (s).
+        first_period: f64,
+        /// A signal with another period.
+        signal: String,
+        /// Its period (s).
+        period: f64,
+    },
+    /// The QR iteration for the eigenvalues of a matrix did not converge.
+    #[error("the eigenvalues of the {what} did not converge")]
+    Eigenvalues {
+        /// Whose eigenvalues (`period map`).
+        what: &'static str,
+    },
     /// A stiff step's linear system is singular.
     #[error("at t = {t} s, the Newton matrix of the stiff solver is singular")]
     Singular {

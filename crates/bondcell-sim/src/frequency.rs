@@ -21,62 +21,11 @@
 //! encirclements), so the margin is the least over all of them, up or
 //! down in gain.
 
+use bondcell_math::dense::solve_complex_in_place;
+pub use bondcell_math::dense::Complex;
+
 use crate::error::SimError;
 use crate::linearize::Linearization;
-
-/// A complex number (`re + j·im`).
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct Complex {
-    /// Real part.
-    pub re: f64,
-    /// Imaginary part.
-    pub im: f64,
-}
-
-impl Complex {
-    /// `re + j·im`.
-    pub const fn new(re: f64, im: f64) -> Complex {
-        Complex { re, im }
-    }
-
-    /// `|z|`.
-    pub fn abs(self) -> f64 {
-        self.re.hypot(self.im)
-    }
-
-    /// `arg z` in degrees, in (−180, 180].
-    pub fn phase_deg(self) -> f64 {
-        self.im.atan2(self.re).to_degrees()
-    }
-
-    /// `20·log10|z|` (dB).
-    pub fn db(self) -> f64 {
-        20.0 * self.abs().log10()
-    }
-
-    fn add(self, o: Complex) -> Complex {
-        Complex::new(self.re + o.re, self.im + o.im)
-    }
-
-    fn sub(self, o: Complex) -> Complex {
-        Complex::new(self.re - o.re, self.im - o.im)
-    }
-
-    fn mul(self, o: Complex) -> Complex {
-        Complex::new(
-            self.re * o.re - self.im * o.im,
-            self.re * o.im + self.im * o.re,
-        )
-    }
-
-    fn div(self, o: Complex) -> Complex {
-        let d = o.re * o.re + o.im * o.im;
-        Complex::new(
-            (self.re * o.re + self.im * o.im) / d,
-            (self.im * o.re - self.re * o.im) / d,
-        )
-    }
-}
 
 /// One SISO channel of a linear model in state-space form, continuous
 /// (`ẋ = A x + b u`) or sampled (`x[k+1] = A x[k] + b u[k]`), `y = c·x + d·u`.
@@ -104,10 +53,12 @@ impl StateSpace {
         output: usize,
     ) -> Result<StateSpace, SimError> {
         if input >= lin.m || output >= lin.p {
-            return Err(SimError::Settings(format!(
-                "frequency response: input {input} of {} or output {output} of {} does not exist",
-                lin.m, lin.p
-            )));
+            return Err(SimError::NoChannel {
+                input,
+                inputs: lin.m,
+                output,
+                outputs: lin.p,
+            });
         }
         Ok(StateSpace {
             n: lin.n,
@@ -133,20 +84,20 @@ impl StateSpace {
                 let (i, j) = (k / n, k % n);
                 let a = Complex::new(-self.a[k], 0.0);
                 if i == j {
-                    a.add(s)
+                    a + s
                 } else {
                     a
                 }
             })
             .collect();
         let mut v: Vec<Complex> = self.b.iter().map(|&x| Complex::new(x, 0.0)).collect();
-        if !solve_complex(&mut m, &mut v, n) {
+        if !solve_complex_in_place(&mut m, &mut v, n) {
             return Complex::new(f64::NAN, f64::NAN);
         }
         v.iter()
             .zip(&self.c)
             .fold(Complex::new(self.d, 0.0), |acc, (vi, &ci)| {
-                acc.add(vi.mul(Complex::new(ci, 0.0)))
+                acc + *vi * Complex::new(ci, 0.0)
             })
     }
 
@@ -161,44 +112,6 @@ impl StateSpace {
         self.period
             .map_or(f64::INFINITY, |t| std::f64::consts::PI / t)
     }
-}
-
-/// Solve `m·x = v` in place (x in `v`); `false` if singular.
-fn solve_complex(m: &mut [Complex], v: &mut [Complex], n: usize) -> bool {
-    for k in 0..n {
-        let p = (k..n)
-            .max_by(|&i, &j| m[i * n + k].abs().total_cmp(&m[j * n + k].abs()))
-            .unwrap_or(k);
-        let pivot = m[p * n + k];
-        if pivot.abs().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-            return false;
-        }
-        if p != k {
-            for j in 0..n {
-                m.swap(p * n + j, k * n + j);
-            }
-            v.swap(p, k);
-        }
-        for i in k + 1..n {
-            let f = m[i * n + k].div(pivot);
-            if f.re == 0.0 && f.im == 0.0 {
-                continue;
-            }
-            for j in k..n {
-                let t = m[k * n + j];
-                m[i * n + j] = m[i * n + j].sub(f.mul(t));
-            }
-            v[i] = v[i].sub(f.mul(v[k]));
-        }
-    }
-    for k in (0..n).rev() {
-        let mut s = v[k];
-        for j in k + 1..n {
-            s = s.sub(m[k * n + j].mul(v[j]));
-        }
-        v[k] = s.div(m[k * n + k]);
-    }
-    true
 }
 
 /// `n` log-spaced angular frequencies from `lo` to `hi` (rad/s), both

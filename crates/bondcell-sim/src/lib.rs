@@ -34,7 +34,6 @@ pub mod batch;
 mod error;
 mod frequency;
 mod limits;
-mod linalg;
 mod linearize;
 pub mod math;
 pub mod native;
@@ -45,10 +44,11 @@ mod solver;
 mod tape;
 mod trace;
 
+/// Dense linear algebra: the workspace's one module, [`bondcell_math::dense`].
+pub use bondcell_math::dense::{eigenvalues, Eigenvalue, Lu};
 pub use error::SimError;
 pub use frequency::{log_frequencies, margins, Complex, Crossing, Margins, StateSpace};
 pub use limits::{check_run, RunLimit, MAX_STEPS, MAX_TIME, MAX_VALUES, MIN_SPAN};
-pub use linalg::{eigenvalues, Eigenvalue, Lu};
 pub use linearize::{linearize, Linearization};
 pub use native::{NativeError, NativeFn, NativeLibrary, NativeModule, NativeOptions};
 pub use period_map::{period_map, PeriodMap};

@@ -37,11 +37,21 @@ pub fn linearize(
         plant.input_names().len(),
         plant.output_names().len(),
     );
-    if x.len() != n || u.len() != m {
-        return Err(SimError::Settings(format!(
-            "linearise: {} states and {} inputs expected",
-            n, m
-        )));
+    if x.len() != n {
+        return Err(SimError::Length {
+            what: "state values to linearise at",
+            given: x.len(),
+            expected: n,
+            names: format!(" states ({})", plant.state_names().join(", ")),
+        });
+    }
+    if u.len() != m {
+        return Err(SimError::Length {
+            what: "input values to linearise at",
+            given: u.len(),
+            expected: m,
+            names: format!(" inputs ({})", plant.input_names().join(", ")),
+        });
     }
     let saved = plant.inputs().to_vec();
     plant.set_inputs(u)?;

@@ -6,10 +6,10 @@
 //! inside the unit circle is stable.
 
 use crate::error::SimError;
-use crate::linalg::{eigenvalues, Eigenvalue};
 use crate::plant::Plant;
 use crate::simulation::{Simulation, StepStatus};
 use crate::solver::Method;
+use bondcell_math::dense::{eigenvalues, Eigenvalue};
 
 /// The period map at an operating point.
 #[derive(Clone, Debug, PartialEq)]
@@ -62,24 +62,34 @@ fn step_period(plant: &Plant, period: f64, x: &[f64], held: &[f64]) -> Result<Ve
 pub fn period_map(plant: &Plant, x: &[f64], held: &[f64]) -> Result<PeriodMap, SimError> {
     let s = plant.sampled_count();
     if s == 0 {
-        return Err(SimError::Settings(
-            "the model has no sampled signal: there is no sampling period to map over".into(),
-        ));
+        return Err(SimError::NoSampledSignal);
     }
-    if x.len() != plant.state_count() || held.len() != s {
-        return Err(SimError::Settings(format!(
-            "{} states and {s} held values expected",
-            plant.state_count()
-        )));
+    if x.len() != plant.state_count() {
+        return Err(SimError::Length {
+            what: "state values",
+            given: x.len(),
+            expected: plant.state_count(),
+            names: format!(" states ({})", plant.state_names().join(", ")),
+        });
+    }
+    if held.len() != s {
+        return Err(SimError::Length {
+            what: "held values",
+            given: held.len(),
+            expected: s,
+            names: " sampled signals".to_string(),
+        });
     }
     let period = plant.sampled_signal(0).1;
     for k in 1..s {
         let (name, p, _) = plant.sampled_signal(k);
         if (p - period).abs() > 1e-12 * period {
-            return Err(SimError::Settings(format!(
-                "signal `{name}` is sampled every {p} s, `{}` every {period} s: the period map needs one period",
-                plant.sampled_signal(0).0
-            )));
+            return Err(SimError::PeriodsDiffer {
+                first: plant.sampled_signal(0).0.to_string(),
+                first_period: period,
+                signal: name.to_string(),
+                period: p,
+            });
         }
     }
     let n = x.len() + s;
@@ -97,9 +107,7 @@ pub fn period_map(plant: &Plant, x: &[f64], held: &[f64]) -> Result<PeriodMap, S
             phi[i * n + j] = (fp[i] - fm[i]) / (2.0 * h);
         }
     }
-    let eigenvalues = eigenvalues(&phi, n).ok_or_else(|| {
-        SimError::Settings("the eigenvalues of the period map did not converge".into())
-    })?;
+    let eigenvalues = eigenvalues(&phi, n).ok_or(SimError::Eigenvalues { what: "period map" })?;
     let mut names = plant.state_names().to_vec();
     names.extend((0..s).map(|k| plant.sampled_signal(k).0.to_string()));
     Ok(PeriodMap {

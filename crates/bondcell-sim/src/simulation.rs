@@ -94,18 +94,18 @@ impl Simulation {
     pub fn new(plant: Plant, method: Method, t0: f64, x0: &[f64]) -> Result<Simulation, SimError> {
         method.check()?;
         if x0.len() != plant.state_count() {
-            return Err(SimError::Settings(format!(
-                "{} initial values given for {} states ({})",
-                x0.len(),
-                plant.state_count(),
-                plant.state_names().join(", ")
-            )));
+            return Err(SimError::Length {
+                what: "initial values",
+                given: x0.len(),
+                expected: plant.state_count(),
+                names: format!(" states ({})", plant.state_names().join(", ")),
+            });
         }
         if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
-            return Err(SimError::Settings(format!(
-                "initial value of {} is not finite",
-                plant.state_names()[i]
-            )));
+            return Err(SimError::InitialNotFinite {
+                state: plant.state_names()[i].clone(),
+                value: x0[i],
+            });
         }
         let n = plant.state_count();
         let mut plant = plant;
@@ -172,10 +172,10 @@ impl Simulation {
     /// No step will go past `t`; the step that reaches it ends on it exactly.
     pub fn set_stop_time(&mut self, t: f64) -> Result<(), SimError> {
         if t.is_nan() || t < self.t {
-            return Err(SimError::Settings(format!(
-                "stop time {t} s is before the current time {} s",
-                self.t
-            )));
+            return Err(SimError::StopBeforeNow {
+                stop: t,
+                now: self.t,
+            });
         }
         self.stop = t;
         Ok(())
@@ -194,7 +194,12 @@ impl Simulation {
     /// Replace the states (after an event, say).
     pub fn set_state(&mut self, x: &[f64]) -> Result<(), SimError> {
         if x.len() != self.x.len() {
-            return Err(SimError::Settings("wrong number of states".into()));
+            return Err(SimError::Length {
+                what: "state values",
+                given: x.len(),
+                expected: self.x.len(),
+                names: format!(" states ({})", self.plant.state_names().join(", ")),
+            });
         }
         self.x.copy_from_slice(x);
         self.integrator.restart();
@@ -245,9 +250,9 @@ impl Simulation {
             return Ok(StepStatus::ReachedStop);
         }
         if !self.stop.is_finite() && !matches!(self.integrator.method, Method::Rk4 { .. }) {
-            return Err(SimError::Settings(
-                "set a stop time before stepping an adaptive solver".into(),
-            ));
+            return Err(SimError::NoStopTime {
+                method: self.integrator.method.name(),
+            });
         }
         let t0 = self.t;
         let sample = self.next_sample();
@@ -473,9 +478,11 @@ impl Simulation {
         let (a, b) = (self.dense.t0, self.dense.t0 + self.dense.h);
         let tol = 1e-9 * b.abs().max(1.0);
         if t < a - tol || t > b + tol {
-            return Err(SimError::Settings(format!(
-                "t = {t} s is outside the last step [{a}, {b}] s"
-            )));
+            return Err(SimError::OutsideStep {
+                t,
+                start: a,
+                end: b,
+            });
         }
         self.dense.interpolate(t, out);
         Ok(())
@@ -498,9 +505,7 @@ impl Simulation {
         crate::limits::check_run(self.t, t_end, dt_out, columns, &self.integrator.method)?;
         for c in controllers.iter() {
             if c.period().is_nan() || c.period() <= 0.0 || !c.period().is_finite() {
-                return Err(SimError::Settings(
-                    "a controller's period must be a positive number of seconds".into(),
-                ));
+                return Err(SimError::ControllerPeriod { period: c.period() });
             }
         }
         // A period far below the run's length would never finish: refused
@@ -509,20 +514,24 @@ impl Simulation {
         let samples = |p: f64| span / p;
         for c in controllers.iter() {
             if samples(c.period()) > MAX_SAMPLES {
-                return Err(SimError::Settings(format!(
-                    "a controller sampled every {} s would run {:.1e} times over {span} s (at most {MAX_SAMPLES:.0e})",
-                    c.period(),
-                    samples(c.period())
-                )));
+                return Err(SimError::ControllerTooFrequent {
+                    period: c.period(),
+                    count: samples(c.period()),
+                    span,
+                    max: MAX_SAMPLES,
+                });
             }
         }
         for j in 0..self.plant.sampled_count() {
             let (name, p, _) = self.plant.sampled_signal(j);
             if samples(p) > MAX_SAMPLES {
-                return Err(SimError::Settings(format!(
-                    "signal `{name}` sampled every {p} s would be taken {:.1e} times over {span} s (at most {MAX_SAMPLES:.0e})",
-                    samples(p)
-                )));
+                return Err(SimError::SignalTooFrequent {
+                    signal: name.to_string(),
+                    period: p,
+                    count: samples(p),
+                    span,
+                    max: MAX_SAMPLES,
+                });
             }
         }
         let t0 = self.t;

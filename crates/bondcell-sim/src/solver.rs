@@ -8,8 +8,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::error::SimError;
-use crate::linalg::Lu;
 use crate::plant::Plant;
+use bondcell_math::dense::Lu;
 
 /// Which integrator, with its settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,10 +68,10 @@ impl Method {
     }
 
     pub(crate) fn check(&self) -> Result<(), SimError> {
-        let bad = |what: &str| Err(SimError::Settings(format!("{}: {what}", self.name())));
+        let method = self.name();
         match *self {
             Method::Rk4 { h } if !(h > 0.0 && h.is_finite()) => {
-                bad("the step must be a positive number of seconds")
+                Err(SimError::StepNotPositive { method, h })
             }
             Method::Dopri5 { rtol, atol, h_max } | Method::Stiff { rtol, atol, h_max } => {
                 if rtol.is_nan()
@@ -81,9 +81,9 @@ impl Method {
                     || !rtol.is_finite()
                     || !atol.is_finite()
                 {
-                    bad("tolerances must be positive numbers")
+                    Err(SimError::ToleranceNotPositive { method, rtol, atol })
                 } else if h_max.is_nan() || h_max <= 0.0 {
-                    bad("the largest step must be positive")
+                    Err(SimError::LargestStepNotPositive { method, h_max })
                 } else {
                     Ok(())
                 }
@@ -311,10 +311,10 @@ impl Integrator {
         // the stage point: no allocation per step.
         dense.prepare_hermite(t, n);
         let [x0, x1, k1, k4] = &mut dense.data[..] else {
-            return Err(SimError::Settings("rk4 needs four dense vectors".into()));
+            unreachable!("prepare_hermite leaves four dense vectors");
         };
         let [_, k2, k3, _, tmp, ..] = &mut self.k[..] else {
-            return Err(SimError::Settings("rk4 needs five work vectors".into()));
+            unreachable!("an integrator holds seven work vectors");
         };
         // `x + c·k` element by element (zipped: no bounds checks, and the
         // compiler may use vector instructions; every element still sees
@@ -595,7 +595,7 @@ pub fn choose_method(
     // Rates first: nonlinear loops are solved there.
     plant.rates(t0, x0, &mut dx)?;
     plant.jacobian(t0, x0, &mut jac)?;
-    let Some(ev) = crate::linalg::eigenvalues(&jac, n) else {
+    let Some(ev) = bondcell_math::dense::eigenvalues(&jac, n) else {
         return Ok((Method::dopri5(rtol, atol), 0.0, 0.0));
     };
     let rates: Vec<f64> = ev

@@ -230,6 +230,10 @@ fn a_sample_that_is_not_finite_stops_the_run_naming_the_signal() {
         err.to_string().contains("would be taken 1.0e13 times"),
         "{err}"
     );
+    assert!(
+        matches!(&err, SimError::SignalTooFrequent { signal, period, span, .. } if signal == "u" && *period == 1e-12 && *span == 10.0),
+        "a typed error: {err:?}"
+    );
 }
 
 #[test]

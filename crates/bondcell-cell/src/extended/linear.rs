@@ -10,9 +10,9 @@ use bondcell_cellctl::{
 };
 use bondcell_sim::{eigenvalues, linearize, margins, Eigenvalue, Margins, Plant, StateSpace};
 
-use super::matrix::{zoh, Mat};
 use super::model::{extended_cell, CellDrive, ExtendedSpec, Layout};
 use super::ExtendedError;
+use bondcell_math::dense::{zoh, Mat};
 
 /// How the current loop enters the analysis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -173,14 +173,21 @@ impl ContinuousPlant {
         self.inputs
             .iter()
             .position(|s| s == name)
-            .ok_or_else(|| ExtendedError::Settings(format!("the plant has no input {name}")))
+            .ok_or_else(|| ExtendedError::NoSignal {
+                kind: "input",
+                name: name.to_string(),
+            })
     }
 
     fn output(&self, name: &str) -> Result<Mat, ExtendedError> {
         let i =
-            self.outputs.iter().position(|s| s == name).ok_or_else(|| {
-                ExtendedError::Settings(format!("the plant has no output {name}"))
-            })?;
+            self.outputs
+                .iter()
+                .position(|s| s == name)
+                .ok_or_else(|| ExtendedError::NoSignal {
+                    kind: "output",
+                    name: name.to_string(),
+                })?;
         Ok(self.c.row(i))
     }
 }
@@ -192,7 +199,7 @@ pub fn inner_loop(
     period: f64,
 ) -> Result<InnerLoop, ExtendedError> {
     if !(period > 0.0 && period.is_finite()) {
-        return Err(ExtendedError::Settings(format!("cell period {period} s")));
+        return Err(ExtendedError::PeriodNotPositive(period));
     }
     match current {
         CurrentModel::Ideal => {
@@ -220,11 +227,10 @@ pub fn inner_loop(
             let ratio = cl.rate * period;
             let substeps = ratio.round().max(1.0) as u32;
             if ratio < 1.0 - 1e-9 || (ratio - f64::from(substeps)).abs() > 1e-6 * ratio {
-                return Err(ExtendedError::Settings(format!(
-                    "the current loop at {} Hz must run at a whole multiple of the cell rate {} Hz",
-                    cl.rate,
-                    1.0 / period
-                )));
+                return Err(ExtendedError::CurrentRate {
+                    current_rate: cl.rate,
+                    cell_rate: 1.0 / period,
+                });
             }
             let h = period / f64::from(substeps);
             let (phi, gam) = zoh(&p.a, &p.b, h);
@@ -345,10 +351,9 @@ impl LinearController {
         op: &OperatingPoint,
         applied: AppliedTorque,
     ) -> Result<LinearController, ExtendedError> {
-        let Loss::Viscous(r) = cfg.cell.loss else {
-            return Err(ExtendedError::Settings(
-                "the linear analysis takes a viscous cell loss".into(),
-            ));
+        let r = match cfg.cell.loss {
+            Loss::Viscous(r) => r,
+            other => return Err(ExtendedError::LossNotViscous(other)),
         };
         let dt = cfg.period;
         let j = cfg.cell.inertia;
@@ -382,9 +387,12 @@ impl LinearController {
         let two_mass = match cfg.mode {
             Mode::TwoMass(_) => Some(
                 CellController::new(*cfg)
-                    .map_err(|e| ExtendedError::Settings(format!("cell controller: {e}")))?
+                    .map_err(|source| ExtendedError::Controller {
+                        rate: 1.0 / cfg.period,
+                        source,
+                    })?
                     .observer()
-                    .ok_or_else(|| ExtendedError::Settings("no two-mass observer".into()))?
+                    .ok_or(ExtendedError::NoTwoMassObserver)?
                     .matrices(),
             ),
             _ => None,
@@ -727,16 +735,14 @@ impl Modes {
 
 /// The modes of `cl`; `vehicle_rate` is `λ/(J_veh + J_pt)` (1/s).
 pub fn modes(cl: &ClosedLoop, vehicle_rate: f64) -> Result<Modes, ExtendedError> {
-    let all = eigenvalues(cl.a.data(), cl.a.rows()).ok_or_else(|| {
-        ExtendedError::Settings("the eigenvalue iteration did not converge".into())
-    })?;
+    let all = eigenvalues(cl.a.data(), cl.a.rows()).ok_or(ExtendedError::Eigenvalues)?;
     let predicted = (-vehicle_rate * cl.period).exp();
     let (iv, _) = all
         .iter()
         .enumerate()
         .map(|(i, z)| (i, (z.re - predicted).hypot(z.im)))
         .min_by(|a, b| a.1.total_cmp(&b.1))
-        .ok_or_else(|| ExtendedError::Settings("no modes".into()))?;
+        .ok_or(ExtendedError::NoModes)?;
     let vehicle = all[iv];
     let (dominant, radius) = all
         .iter()

@@ -440,7 +440,7 @@ pub fn analyse(
         }
         .controller(rate, v);
         cfg.validate()
-            .map_err(|e| ExtendedError::Settings(format!("cell controller at {rate} Hz: {e}")))?;
+            .map_err(|source| ExtendedError::Controller { rate, source })?;
         let op = OperatingPoint::cruise(&cfg, config.speed);
         let ctl = LinearController::new(&cfg, &op, config.applied)?;
         let cl = close_loop(&inner, &ctl);
@@ -493,7 +493,7 @@ pub fn point_loop(
     }
     .controller(rate, variant);
     cfg.validate()
-        .map_err(|e| ExtendedError::Settings(format!("cell controller at {rate} Hz: {e}")))?;
+        .map_err(|source| ExtendedError::Controller { rate, source })?;
     let op = OperatingPoint::cruise(&cfg, config.speed);
     let closed = close_loop(&inner, &LinearController::new(&cfg, &op, config.applied)?);
     let modes = modes(

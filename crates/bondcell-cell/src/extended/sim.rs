@@ -171,11 +171,16 @@ pub fn simulate_step(test: &StepTest) -> Result<StepRun, ExtendedError> {
         p.output_names()
             .iter()
             .position(|o| o == n)
-            .ok_or_else(|| ExtendedError::Settings(format!("no output {n}")))
+            .ok_or_else(|| ExtendedError::NoSignal {
+                kind: "output",
+                name: n.to_string(),
+            })
     };
     let input = |p: &Plant, n: &str| {
-        p.input_index(n)
-            .ok_or_else(|| ExtendedError::Settings(format!("no input {n}")))
+        p.input_index(n).ok_or_else(|| ExtendedError::NoSignal {
+            kind: "input",
+            name: n.to_string(),
+        })
     };
     let (y_speed, y_shaft) = (out(&plant, "I1cell.f")?, out(&plant, "sh.e")?);
     let y_current = if drive == CellDrive::DcMachine {
@@ -205,7 +210,7 @@ pub fn simulate_step(test: &StepTest) -> Result<StepRun, ExtendedError> {
             "C_cell.q" => op.torque / spec.shaft.stiffness,
             "I1cell.p" => spec.hub_inertia * test.speed,
             "Ls.p" => spec.machine.inductance * i0,
-            other => return Err(ExtendedError::Settings(format!("unexpected state {other}"))),
+            other => return Err(ExtendedError::UnexpectedState(other.to_string())),
         };
     }
     let mut u0 = vec![0.0; plant.input_names().len()];
@@ -219,8 +224,10 @@ pub fn simulate_step(test: &StepTest) -> Result<StepRun, ExtendedError> {
 
     // The controller, settled on the cruise: constant speed, the cell
     // torque of the operating point applied, the shaft torque read.
-    let mut ctl = CellController::new(*cfg)
-        .map_err(|e| ExtendedError::Settings(format!("cell controller: {e}")))?;
+    let mut ctl = CellController::new(*cfg).map_err(|source| ExtendedError::Controller {
+        rate: 1.0 / cfg.period,
+        source,
+    })?;
     let settle = match cfg.source {
         bondcell_cellctl::TorqueSource::Observer { tau } => {
             let p = (2.0 * tau - cfg.period) / (2.0 * tau + cfg.period);
@@ -250,9 +257,10 @@ pub fn simulate_step(test: &StepTest) -> Result<StepRun, ExtendedError> {
             let ratio = spec.current.rate * cfg.period;
             let n = ratio.round().max(1.0);
             if ratio < 1.0 - 1e-9 || (ratio - n).abs() > 1e-6 * ratio {
-                return Err(ExtendedError::Settings(
-                    "the current loop must run at a whole multiple of the cell rate".into(),
-                ));
+                return Err(ExtendedError::CurrentRate {
+                    current_rate: spec.current.rate,
+                    cell_rate: 1.0 / cfg.period,
+                });
             }
             (cfg.period / n, n as u64)
         }
