@@ -496,14 +496,10 @@ pub fn initial_state_on_cell(vehicle: &VehicleSpec, plant: &Plant) -> Result<Vec
         // No `car.p` on the cell: set the others by hand.
         Err(_) => {
             let mut x0 = vec![0.0; plant.state_count()];
-            let names = plant.state_names();
-            if let (Some(b), Some(i)) = (
-                &vehicle.battery,
-                names.iter().position(|n| n == "battery.q"),
-            ) {
+            if let (Some(b), Some(i)) = (&vehicle.battery, plant.state_index("battery.q")) {
                 x0[i] = b.initial_soc * b.capacity;
             }
-            if let Some(i) = names.iter().position(|n| n == "flywheel.p") {
+            if let Some(i) = plant.state_index("flywheel.p") {
                 x0[i] = vehicle.engine.inertia * vehicle.engine.idle_speed;
             }
             Ok(x0)

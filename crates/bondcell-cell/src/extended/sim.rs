@@ -168,13 +168,10 @@ pub fn simulate_step(test: &StepTest) -> Result<StepRun, ExtendedError> {
     }
     let mut plant = Plant::builder(&sys).outputs(&outputs).build()?;
     let out = |p: &Plant, n: &str| {
-        p.output_names()
-            .iter()
-            .position(|o| o == n)
-            .ok_or_else(|| ExtendedError::NoSignal {
-                kind: "output",
-                name: n.to_string(),
-            })
+        p.output_index(n).ok_or_else(|| ExtendedError::NoSignal {
+            kind: "output",
+            name: n.to_string(),
+        })
     };
     let input = |p: &Plant, n: &str| {
         p.input_index(n).ok_or_else(|| ExtendedError::NoSignal {

@@ -31,9 +31,7 @@ use super::RigError;
 /// Index of a plant output by name.
 pub(crate) fn output(plant: &Plant, name: &str) -> Result<usize, RigError> {
     plant
-        .output_names()
-        .iter()
-        .position(|n| n == name)
+        .output_index(name)
         .ok_or_else(|| RigError::MissingVariable {
             place: "rig plant",
             kind: "output",

@@ -351,9 +351,7 @@ pub fn initial_state(config: &RigConfig, plant: &Plant, speed: f64) -> Result<Ve
     let mut x = vec![0.0; plant.state_count()];
     let idx = |n: &str| {
         plant
-            .state_names()
-            .iter()
-            .position(|s| s == n)
+            .state_index(n)
             .ok_or_else(|| RigError::MissingVariable {
                 place: "rig plant",
                 kind: "state",
@@ -812,9 +810,7 @@ pub fn road_torque_along(config: &RigConfig, t: &[f64], w: &[f64]) -> Result<Vec
     let mut plant = Plant::new(&sys, &[], &[])?;
     let torque_in = input(&plant, "T_pwt")?;
     let p = plant
-        .state_names()
-        .iter()
-        .position(|s| s == "car.p")
+        .state_index("car.p")
         .ok_or_else(|| RigError::MissingVariable {
             place: "road model",
             kind: "state",
@@ -866,13 +862,13 @@ fn energy(config: &RigConfig, trace: &Trace) -> Result<RigEnergy, RigError> {
     let c = config.induction.inverse_gamma();
     let stored = |row: usize| -> Result<(f64, f64), RigError> {
         let v = |name: &str| -> Result<f64, RigError> {
-            let i = trace.names.iter().position(|n| n == name).ok_or_else(|| {
-                RigError::MissingVariable {
+            let i = trace
+                .column_index(name)
+                .ok_or_else(|| RigError::MissingVariable {
                     place: "rig trace",
                     kind: "column",
                     name: name.to_string(),
-                }
-            })?;
+                })?;
             Ok(trace.rows[row][i])
         };
         let magnetic = 0.5 * (v("Lsd.p")?.powi(2) + v("Lsq.p")?.powi(2)) / c.leakage
