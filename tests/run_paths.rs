@@ -123,3 +123,45 @@ fn a_power_split_whose_modes_are_called_stiff_runs_adaptive_not_on_the_stiff_sol
     assert_eq!(j["path"]["solver"], "dopri5", "{}", j["path"]);
     assert_eq!(j["trace_tolerance"]["violations"], 0);
 }
+
+#[test]
+fn an_automatic_rk4_run_that_diverges_is_run_again_on_adaptive_steps() {
+    // The Fusion's held brake (6000 N·m fading over 2 rad/s) on the
+    // paper's 0.252 kg·m² rotor is a mode of ~10⁴ 1/s that the choice at
+    // the start does not see: RK4 at the 1 kHz samples diverges at 25.6 s
+    // of UDDS. The run must finish, say why it changed path, and a path
+    // asked for by name must fail rather than change.
+    let dir = std::env::temp_dir().join(format!("bondcell-paths-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temporary directory");
+    let cycle = dir.join("udds_30s.csv");
+    let udds = bondcell_cycles::StandardCycle::Udds.load();
+    let mut csv = String::from("time_s,speed_kmh\n");
+    for k in 0..=30 {
+        let t = f64::from(k);
+        csv += &format!("{t},{}\n", udds.speed_at(t) * 3.6);
+    }
+    std::fs::write(&cycle, csv).expect("cycle written");
+    let cycle = cycle.to_str().expect("utf-8 path");
+    let args = [
+        "cell",
+        "--vehicle",
+        "vehicles/ford_fusion_2012.toml",
+        "--cell",
+        "cells/paper_cell.toml",
+        "--cycle",
+        cycle,
+        "--json",
+    ];
+    let j = json(&args);
+    let cell = &j["path"]["cell"];
+    assert_eq!(cell["solver"], "dopri5", "{cell}");
+    let why = cell["why"].as_str().unwrap_or_default();
+    assert!(why.contains("RK4 at h = 0.001 s failed"), "{why}");
+    assert!(!why.contains("states:"), "no dump of the states: {why}");
+    assert!(num(&j["max_speed_error_kmh"]).is_finite());
+    let mut asked = args.to_vec();
+    asked.extend(["--solver", "rk4"]);
+    let (code, _, err) = bondcell(&asked);
+    assert_ne!(code, 0, "RK4 asked for by name diverges: {err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -126,6 +126,29 @@ impl PathChoice {
     }
 }
 
+impl RunPath {
+    /// The path to take after a run on this one failed with `error`:
+    /// Dormand-Prince when this is RK4 chosen by [`Integrator::Auto`], `None`
+    /// otherwise (a path asked for by name is not changed). The choice
+    /// reads the modes at the start only; a mode that appears later (a
+    /// held brake's friction fade, ~10⁴ 1/s on a light cell rotor) can
+    /// put RK4 outside its stability bound at the control step.
+    pub fn fallback(&self, choice: &PathChoice, period: f64, error: &JobError) -> Option<RunPath> {
+        match (choice.integrator, self.method) {
+            (Integrator::Auto, Method::Rk4 { h }) => {
+                // The cause without the dump of every state.
+                let text = error.to_string();
+                let cause = text.split("; states:").next().unwrap_or(&text);
+                Some(RunPath {
+                    method: dopri5(period),
+                    why: format!("RK4 at h = {h} s failed ({cause}); adaptive steps"),
+                })
+            }
+            _ => None,
+        }
+    }
+}
+
 /// Dormand-Prince at [`ADAPTIVE_TOLERANCE`], steps no longer than `period`.
 fn dopri5(period: f64) -> Method {
     Method::Dopri5 {

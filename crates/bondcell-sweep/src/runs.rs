@@ -114,22 +114,34 @@ pub fn drive_road(
     choice: &PathChoice,
 ) -> Result<RoadRun, JobError> {
     choice.validate()?;
-    let path = road_path(model, cycle, choice)?;
-    let options = RunOptions {
-        dt_out: positive_dt_out(dt_out)?,
-        method: path.method,
-    };
-    let (run, balance) = if balance_soc {
+    let dt_out = positive_dt_out(dt_out)?;
+    if balance_soc {
         let v = model.vehicle();
         if v.battery.is_none() || v.engine.fuel.is_none() {
             return Err(JobError::setting(
                 "--balance-soc balances a hybrid's battery against its fuel; this vehicle has no battery or no fuel model",
             ));
         }
-        let (run, b) = run_charge_balanced(model, cycle, &options).map_err(run_failed)?;
-        (run, Some(b))
-    } else {
-        (model.run(cycle, &options).map_err(run_failed)?, None)
+    }
+    let period = model.vehicle().control.period;
+    let attempt = |method| {
+        let options = RunOptions { dt_out, method };
+        if balance_soc {
+            run_charge_balanced(model, cycle, &options)
+                .map(|(run, b)| (run, Some(b)))
+                .map_err(run_failed)
+        } else {
+            model
+                .run(cycle, &options)
+                .map(|run| (run, None))
+                .map_err(run_failed)
+        }
+    };
+    let (path, (run, balance)) =
+        with_fallback(road_path(model, cycle, choice)?, choice, period, attempt)?;
+    let options = RunOptions {
+        dt_out,
+        method: path.method,
     };
     let estimated_error_kmh = if choice.check_accuracy {
         let fine = RunOptions {
@@ -156,6 +168,23 @@ pub fn drive_road(
             estimated_error_kmh,
         },
     })
+}
+
+/// Run on `path`, or, when that fails and [`RunPath::fallback`] gives
+/// another, on that one: the path that ran and what it gave.
+fn with_fallback<T>(
+    path: RunPath,
+    choice: &PathChoice,
+    period: f64,
+    run: impl Fn(Method) -> Result<T, JobError>,
+) -> Result<(RunPath, T), JobError> {
+    match run(path.method) {
+        Ok(t) => Ok((path, t)),
+        Err(e) => match path.fallback(choice, period, &e) {
+            Some(other) => run(other.method).map(|t| (other, t)),
+            None => Err(e),
+        },
+    }
 }
 
 /// A powertrain's cell run with the paths of its two runs.
@@ -216,25 +245,25 @@ pub fn drive_cell(
     let road_model = road_model(vehicle, choice)?;
     let road_path = road_path(&road_model, cycle, choice)?;
     let (model, cell_path) = cell_model_and_path(vehicle, cell, cycle, choice)?;
-    let go = |road: Method, on_cell: Method| -> Result<CellRun, JobError> {
-        let road = road_model
-            .run(
-                cycle,
-                &RunOptions {
-                    dt_out,
-                    method: road,
-                },
-            )
-            .map_err(run_failed)?;
+    let road_run = |method| {
+        road_model
+            .run(cycle, &RunOptions { dt_out, method })
+            .map_err(run_failed)
+    };
+    let cell_run = |method, road| {
         let options = CellOptions {
-            vehicle: RunOptions {
-                dt_out,
-                method: on_cell,
-            },
+            vehicle: RunOptions { dt_out, method },
         };
         run_compiled_on_cell(&model, cycle, &options, road).map_err(run_failed)
     };
-    let run = go(road_path.method, cell_path.method)?;
+    let (road_path, road) = with_fallback(road_path, choice, vehicle.control.period, &road_run)?;
+    let (cell_path, run) = with_fallback(
+        cell_path,
+        choice,
+        cell.period().min(vehicle.control.period),
+        |method| cell_run(method, road.clone()),
+    )?;
+    let go = |road: Method, on_cell: Method| cell_run(on_cell, road_run(road)?);
     let errors = if choice.check_accuracy {
         let reference = go(
             path::refined(&road_path.method),
