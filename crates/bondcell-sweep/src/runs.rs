@@ -256,7 +256,7 @@ pub fn drive_cell(
         };
         run_compiled_on_cell(&model, cycle, &options, road).map_err(run_failed)
     };
-    let (road_path, road) = with_fallback(road_path, choice, vehicle.control.period, &road_run)?;
+    let (road_path, road) = with_fallback(road_path, choice, vehicle.control.period, road_run)?;
     let (cell_path, run) = with_fallback(
         cell_path,
         choice,
