@@ -10,8 +10,11 @@
 //! The tapes are interpreted by default. [`Backend::Native`] (through
 //! [`PlantBuilder::backend`]) writes the same equations out as C, compiles
 //! them with the system C compiler and calls them through `dlopen`: about
-//! ten times faster, with the same results bit for bit, and the interpreter
-//! kept as the fallback when no compiler is found ([`native`]).
+//! ten times faster, with the same results bit for bit ([`native`]). When
+//! no C compiler runs, the same functions are compiled in process by
+//! Cranelift (feature `jit`, on by default; [`Backend::Jit`] asks for it
+//! directly), again bit for bit; the interpreter is the last fallback.
+//! [`Plant::evaluator`] says which one runs.
 //!
 //! A sweep runs many parameter sets of one [`CompiledPlant`] with
 //! [`batch::run_batch`]: their start states and held inputs differ, the
@@ -33,6 +36,8 @@
 pub mod batch;
 mod error;
 mod frequency;
+#[cfg(feature = "jit")]
+pub mod jit;
 mod limits;
 mod linalg;
 mod linearize;
@@ -50,9 +55,9 @@ pub use frequency::{log_frequencies, margins, Complex, Crossing, Margins, StateS
 pub use limits::{check_run, RunLimit, MAX_STEPS, MAX_TIME, MAX_VALUES, MIN_SPAN};
 pub use linalg::{eigenvalues, Eigenvalue, Lu};
 pub use linearize::{linearize, Linearization};
-pub use native::{NativeError, NativeFn, NativeLibrary, NativeModule, NativeOptions};
+pub use native::{NativeError, NativeFn, NativeKind, NativeLibrary, NativeModule, NativeOptions};
 pub use period_map::{period_map, PeriodMap};
-pub use plant::{Backend, CompiledPlant, Overrides, Plant, PlantBuilder};
+pub use plant::{Backend, CompiledPlant, Evaluator, Overrides, Plant, PlantBuilder};
 pub use simulation::{Controller, Simulation, StepStatus, EVENT_TOLERANCE};
 pub use solver::{choose_method, Method, Stats};
 pub use tape::Tape;

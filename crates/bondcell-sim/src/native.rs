@@ -131,6 +131,15 @@ pub enum NativeError {
     /// Loading shared objects is not implemented on this platform.
     #[error("native code needs dlopen (Linux and other Unix systems); this platform has none")]
     Unsupported,
+    /// Cranelift could not compile the functions.
+    #[error("the JIT failed: {reason}")]
+    JitFailed {
+        /// Cranelift's message.
+        reason: String,
+    },
+    /// This build has no JIT (the `jit` feature of `bondcell-sim` is off).
+    #[error("this build has no JIT (bondcell-sim's feature `jit` is off)")]
+    JitUnavailable,
 }
 
 /// Where and how native code is built.
@@ -220,18 +229,24 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
     h
 }
 
-/// Functions over one variable layout, to be compiled into one library.
+/// Functions over one variable layout, to be compiled into one library
+/// (C through the system compiler, [`NativeModule::build`], or in process
+/// by the JIT, [`NativeModule::build_jit`]).
 pub struct NativeModule<'p> {
-    module: codegen::Module<'p>,
+    pool: &'p ExprPool,
+    vars: Vec<Symbol>,
     sizes: [usize; 3],
-    outputs: Vec<usize>,
+    functions: Vec<Vec<ExprId>>,
 }
 
 impl std::fmt::Debug for NativeModule<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("NativeModule")
             .field("sizes", &self.sizes)
-            .field("outputs", &self.outputs)
+            .field(
+                "outputs",
+                &self.functions.iter().map(Vec::len).collect::<Vec<_>>(),
+            )
             .finish()
     }
 }
@@ -250,29 +265,28 @@ impl<'p> NativeModule<'p> {
             "the three argument slices must hold every variable"
         );
         NativeModule {
-            module: codegen::Module::new(pool, vars, sizes),
+            pool,
+            vars: vars.to_vec(),
             sizes,
-            outputs: Vec::new(),
+            functions: Vec::new(),
         }
     }
 
     /// Add a function computing `roots`; returns its index in the built
     /// [`NativeLibrary`].
     pub fn add(&mut self, roots: &[ExprId]) -> usize {
-        let k = self.outputs.len();
-        self.module.function(&format!("bc_f{k}"), roots);
-        self.outputs.push(roots.len());
-        k
+        self.functions.push(roots.to_vec());
+        self.functions.len() - 1
     }
 
     /// The meta record: its own length, the codegen version, the source
     /// key, the number of functions, then per function its three input
     /// lengths and its output count.
     fn meta(&self, key: u64) -> Vec<u64> {
-        let mut m = vec![0, codegen::CODEGEN_VERSION, key, self.outputs.len() as u64];
-        for &n in &self.outputs {
+        let mut m = vec![0, codegen::CODEGEN_VERSION, key, self.functions.len() as u64];
+        for f in &self.functions {
             m.extend(self.sizes.iter().map(|&s| s as u64));
-            m.push(n as u64);
+            m.push(f.len() as u64);
         }
         m[0] = m.len() as u64;
         m
@@ -290,7 +304,11 @@ impl<'p> NativeModule<'p> {
             compiler.display().to_string().replace("*/", "* /"),
             flags.join(" ").replace("*/", "* /"),
         );
-        let mut source = self.module.finish(&header);
+        let mut module = codegen::Module::new(self.pool, &self.vars, self.sizes);
+        for (k, roots) in self.functions.iter().enumerate() {
+            module.function(&format!("bc_f{k}"), roots);
+        }
+        let mut source = module.finish(&header);
         let key = fnv1a64(source.as_bytes());
         let meta = self.meta(key);
         source.push_str(&format!(
@@ -415,12 +433,16 @@ impl<'p> NativeModule<'p> {
             ));
         }
         let functions = self
-            .outputs
+            .functions
             .iter()
             .enumerate()
-            .map(|(k, &n)| {
-                Kernel::new(&lib, &format!("bc_f{k}"), self.sizes, n)
-                    .map(|kernel| NativeFn { kernel, index: k })
+            .map(|(k, roots)| {
+                Kernel::new(&lib, &format!("bc_f{k}"), self.sizes, roots.len()).map(|kernel| {
+                    NativeFn {
+                        kernel: Compiled::C(kernel),
+                        index: k,
+                    }
+                })
             })
             .collect::<Result<Vec<_>, String>>()
             .map_err(failed)?;
@@ -428,7 +450,8 @@ impl<'p> NativeModule<'p> {
             functions,
             path: so.to_path_buf(),
             compiled,
-            _lib: lib,
+            kind: NativeKind::C,
+            _lib: Some(lib),
         })
     }
 
@@ -436,6 +459,46 @@ impl<'p> NativeModule<'p> {
     fn load(&self, _: &Path, _: &[u64], _: bool) -> Result<NativeLibrary, NativeError> {
         Err(NativeError::Unsupported)
     }
+
+    /// Compile in process with Cranelift ([`jit`](crate::jit)): no C
+    /// compiler, no files, the interpreter's results bit for bit. Without
+    /// the `jit` feature, [`NativeError::JitUnavailable`].
+    pub fn build_jit(&self) -> Result<NativeLibrary, NativeError> {
+        #[cfg(feature = "jit")]
+        {
+            let lib = crate::jit::build(self.pool, &self.vars, self.sizes, &self.functions)
+                .map_err(|reason| NativeError::JitFailed { reason })?;
+            Ok(NativeLibrary {
+                functions: lib
+                    .kernels
+                    .into_iter()
+                    .enumerate()
+                    .map(|(index, k)| NativeFn {
+                        kernel: Compiled::Jit(k),
+                        index,
+                    })
+                    .collect(),
+                path: PathBuf::new(),
+                compiled: true,
+                kind: NativeKind::Jit,
+                #[cfg(unix)]
+                _lib: None,
+            })
+        }
+        #[cfg(not(feature = "jit"))]
+        {
+            Err(NativeError::JitUnavailable)
+        }
+    }
+}
+
+/// Which compiler made a [`NativeLibrary`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum NativeKind {
+    /// C, compiled by the system's C compiler and loaded with `dlopen`.
+    C,
+    /// Compiled in process by Cranelift (feature `jit`).
+    Jit,
 }
 
 /// A loaded library of native functions.
@@ -444,8 +507,9 @@ pub struct NativeLibrary {
     functions: Vec<NativeFn>,
     path: PathBuf,
     compiled: bool,
+    kind: NativeKind,
     #[cfg(unix)]
-    _lib: Arc<Library>,
+    _lib: Option<Arc<Library>>,
 }
 
 impl std::fmt::Debug for NativeLibrary {
@@ -454,6 +518,7 @@ impl std::fmt::Debug for NativeLibrary {
             .field("path", &self.path)
             .field("functions", &self.functions.len())
             .field("compiled", &self.compiled)
+            .field("kind", &self.kind)
             .finish()
     }
 }
@@ -464,29 +529,42 @@ impl NativeLibrary {
         &self.functions[k]
     }
 
-    /// The shared object.
+    /// The shared object (empty for JIT code, which has no file).
     pub fn path(&self) -> &Path {
         &self.path
     }
 
     /// True when this build ran the compiler, false when it reused the
-    /// cache.
+    /// cache (JIT code is always compiled).
     pub fn compiled(&self) -> bool {
         self.compiled
     }
+
+    /// C through the system compiler, or the JIT.
+    pub fn kind(&self) -> NativeKind {
+        self.kind
+    }
 }
 
-/// One compiled function; it keeps its library loaded.
+/// One compiled function; it keeps its library (or JIT code) loaded.
 #[derive(Clone)]
 pub struct NativeFn {
-    #[cfg(unix)]
-    kernel: Kernel,
+    kernel: Compiled,
     index: usize,
+}
+
+/// The machine code behind a [`NativeFn`].
+#[derive(Clone)]
+enum Compiled {
+    #[cfg(unix)]
+    C(Kernel),
+    #[cfg(feature = "jit")]
+    Jit(crate::jit::Kernel),
 }
 
 impl std::fmt::Debug for NativeFn {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "NativeFn(bc_f{})", self.index)
+        write!(f, "NativeFn(bc_f{}, {:?})", self.index, self.kind())
     }
 }
 
@@ -502,6 +580,27 @@ impl NativeFn {
         let mut m = NativeModule::new(pool, vars, [vars.len(), 0, 0]);
         let k = m.add(roots);
         Ok(m.build(options)?.function(k).clone())
+    }
+
+    /// [`NativeFn::compile`] with the JIT instead of the C compiler.
+    pub fn compile_jit(
+        pool: &ExprPool,
+        vars: &[Symbol],
+        roots: &[ExprId],
+    ) -> Result<NativeFn, NativeError> {
+        let mut m = NativeModule::new(pool, vars, [vars.len(), 0, 0]);
+        let k = m.add(roots);
+        Ok(m.build_jit()?.function(k).clone())
+    }
+
+    /// C through the system compiler, or the JIT.
+    pub fn kind(&self) -> NativeKind {
+        match &self.kernel {
+            #[cfg(unix)]
+            Compiled::C(_) => NativeKind::C,
+            #[cfg(feature = "jit")]
+            Compiled::Jit(_) => NativeKind::Jit,
+        }
     }
 
     /// `out = f(vars)` for a function whose variables all come in one
@@ -520,12 +619,11 @@ impl NativeFn {
     /// If a length differs from the layout or the output count.
     #[inline]
     pub fn eval3(&self, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) {
-        #[cfg(unix)]
-        self.kernel.call(x, u, w, out);
-        #[cfg(not(unix))]
-        {
-            let _ = (x, u, w, out);
-            unreachable!("no native function can be built on this platform");
+        match &self.kernel {
+            #[cfg(unix)]
+            Compiled::C(k) => k.call(x, u, w, out),
+            #[cfg(feature = "jit")]
+            Compiled::Jit(k) => k.call(x, u, w, out),
         }
     }
 }

@@ -7,7 +7,9 @@ use bondcell_equations::EquationSystem;
 use bondcell_expr::{ExprId, ExprPool, FastMap, Symbol};
 
 use crate::error::SimError;
-use crate::native::{NativeError, NativeFn, NativeLibrary, NativeModule, NativeOptions};
+use crate::native::{
+    NativeError, NativeFn, NativeKind, NativeLibrary, NativeModule, NativeOptions,
+};
 use crate::tape::Tape;
 
 /// How a [`Plant`] evaluates its equations.
@@ -18,12 +20,52 @@ pub enum Backend {
     Interpreter,
     /// Rates, outputs, switching functions, the Jacobian and the Newton
     /// residuals compiled to native code through C
-    /// ([`native`](crate::native)); the interpreter when that fails (see
-    /// [`Plant::native_error`]). The results are the interpreter's, bit
-    /// for bit; the slices given to [`Plant::rates`], [`Plant::outputs`],
-    /// [`Plant::switching`] and [`Plant::jacobian`] must have exactly their
-    /// lengths (the native functions panic otherwise).
+    /// ([`native`](crate::native)); when that fails (no C compiler, say:
+    /// [`Plant::native_error`] says why), the JIT as for [`Backend::Jit`],
+    /// and the interpreter when that fails too. The results are the
+    /// interpreter's, bit for bit; the slices given to [`Plant::rates`],
+    /// [`Plant::outputs`], [`Plant::switching`] and [`Plant::jacobian`]
+    /// must have exactly their lengths (the native functions panic
+    /// otherwise).
     Native(NativeOptions),
+    /// The same functions compiled in process by Cranelift (feature
+    /// `jit`): no C compiler needed, the interpreter's results bit for bit;
+    /// the interpreter when the JIT fails or the feature is off
+    /// ([`Plant::native_error`]).
+    Jit,
+}
+
+/// What evaluates a plant's equations ([`Plant::evaluator`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Evaluator {
+    /// The tape interpreter.
+    Interpreter,
+    /// C compiled by the system's compiler.
+    NativeC,
+    /// Cranelift's code.
+    Jit,
+}
+
+impl Evaluator {
+    /// `"native C"`, `"JIT"` or `"interpreter"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Evaluator::Interpreter => "interpreter",
+            Evaluator::NativeC => "native C",
+            Evaluator::Jit => "JIT",
+        }
+    }
+
+    /// True for compiled code (C or JIT).
+    pub fn is_native(self) -> bool {
+        self != Evaluator::Interpreter
+    }
+}
+
+impl std::fmt::Display for Evaluator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// The native kernels of a plant, one library, in the tapes' variable
@@ -519,13 +561,31 @@ const _: () = {
 };
 
 impl Plant {
-    /// True when the equations run as native code ([`Backend::Native`]
-    /// and the build succeeded).
+    /// True when the equations run as compiled code, C or JIT
+    /// ([`Backend::Native`] or [`Backend::Jit`], and a build succeeded).
     pub fn is_native(&self) -> bool {
         self.model.native.is_some()
     }
 
-    /// Why [`Backend::Native`] fell back to the interpreter, if it did.
+    /// What evaluates the equations: native C, the JIT or the interpreter.
+    pub fn evaluator(&self) -> Evaluator {
+        match self.model.native.as_ref().map(|k| k.library.kind()) {
+            None => Evaluator::Interpreter,
+            Some(NativeKind::C) => Evaluator::NativeC,
+            Some(NativeKind::Jit) => Evaluator::Jit,
+        }
+    }
+
+    /// `"native C"`, `"JIT"` or `"interpreter"`: [`Plant::evaluator`]'s
+    /// name.
+    pub fn evaluator_name(&self) -> &'static str {
+        self.evaluator().name()
+    }
+
+    /// Why the backend asked for did not run as asked, if it did not: for
+    /// [`Backend::Native`] why the C build failed (the JIT or the
+    /// interpreter then runs, [`Plant::evaluator`]), for [`Backend::Jit`]
+    /// why the JIT failed.
     pub fn native_error(&self) -> Option<&NativeError> {
         self.model.native_error.as_ref()
     }
@@ -537,7 +597,8 @@ impl Plant {
         self.model.native.as_ref().map(|k| &k.rates)
     }
 
-    /// The native library in use, if any.
+    /// The native library in use, if any (C or JIT:
+    /// [`NativeLibrary::kind`]).
     pub fn native_library(&self) -> Option<&NativeLibrary> {
         self.model.native.as_ref().map(|k| &k.library)
     }
@@ -1014,9 +1075,10 @@ fn fold_constants(
     pool.substitute_many(roots, &mut |s| consts.get(&s).copied())
 }
 
-/// The native kernels of [`Backend::Native`] (rates, outputs, switching
-/// functions, Jacobian, one per Newton block and per output group), or why
-/// there are none; nothing for the interpreter.
+/// The native kernels of [`Backend::Native`] or [`Backend::Jit`] (rates,
+/// outputs, switching functions, Jacobian, one per Newton block and per
+/// output group), and why the backend asked for did not build; nothing for
+/// the interpreter. `Native` takes C when the compiler runs, else the JIT.
 fn native_kernels(
     backend: &Backend,
     pool: &ExprPool,
@@ -1026,9 +1088,9 @@ fn native_kernels(
     blocks: &[(usize, Vec<Symbol>, Vec<ExprId>)],
     group_roots: &[Vec<ExprId>],
 ) -> (Option<NativeKernels>, Option<NativeError>) {
-    let Backend::Native(options) = backend else {
+    if *backend == Backend::Interpreter {
         return (None, None);
-    };
+    }
     let mut m = NativeModule::new(pool, vars, sizes);
     let idx = [
         m.add(rates),
@@ -1038,7 +1100,17 @@ fn native_kernels(
     ];
     let block_idx: Vec<usize> = blocks.iter().map(|(_, _, r)| m.add(r)).collect();
     let group_idx: Vec<usize> = group_roots.iter().map(|r| m.add(r)).collect();
-    match m.build(options) {
+    let (built, error) = match backend {
+        Backend::Native(options) => match m.build(options) {
+            Ok(library) => (Ok(library), None),
+            Err(e) => (m.build_jit(), Some(e)),
+        },
+        _ => match m.build_jit() {
+            Ok(library) => (Ok(library), None),
+            Err(e) => (Err(e.clone()), Some(e)),
+        },
+    };
+    match built {
         Ok(library) => (
             Some(NativeKernels {
                 rates: library.function(idx[0]).clone(),
@@ -1055,9 +1127,9 @@ fn native_kernels(
                     .collect(),
                 library,
             }),
-            None,
+            error,
         ),
-        Err(e) => (None, Some(e)),
+        Err(e) => (None, error.or(Some(e))),
     }
 }
 

@@ -13,7 +13,7 @@ use bondcell_expr::{Cmp, ExprId, ExprPool, FastMap, Func, Node, Symbol, Table};
 
 /// One instruction. Operands and results are register indices.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Op {
+pub(crate) enum Op {
     Add(u32, u32),
     Sub(u32, u32),
     Mul(u32, u32),
@@ -38,9 +38,9 @@ enum Op {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Instr {
-    dst: u32,
-    op: Op,
+pub(crate) struct Instr {
+    pub(crate) dst: u32,
+    pub(crate) op: Op,
 }
 
 /// A compiled list of outputs over a fixed list of variables.
@@ -388,6 +388,30 @@ impl Tape {
             };
             regs[ins.dst as usize] = x;
         }
+    }
+
+    /// The instructions, in order (the JIT translates them one by one).
+    #[cfg(feature = "jit")]
+    pub(crate) fn code(&self) -> &[Instr] {
+        &self.code
+    }
+
+    /// The constant registers and their values.
+    #[cfg(feature = "jit")]
+    pub(crate) fn constants(&self) -> &[(u32, f64)] {
+        &self.constants
+    }
+
+    /// The tables, by the slot of [`Op::Table`] and [`Op::TableSlope`].
+    #[cfg(feature = "jit")]
+    pub(crate) fn tables(&self) -> &[Table] {
+        &self.tables
+    }
+
+    /// The register of every output, in order.
+    #[cfg(feature = "jit")]
+    pub(crate) fn output_registers(&self) -> &[u32] {
+        &self.outputs
     }
 
     /// The register of output `k`.
