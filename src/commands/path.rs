@@ -27,11 +27,15 @@ pub enum SolverFlag {
 /// `--backend`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum BackendFlag {
-    /// Native code when the C compiler runs, else the interpreter.
+    /// Native C when the C compiler runs, else the JIT, else the
+    /// interpreter.
     Auto,
-    /// Native code (the interpreter, with the same bits, when it cannot be
-    /// built).
+    /// Native C (the JIT, then the interpreter, with the same bits, when
+    /// it cannot be built).
     Native,
+    /// The JIT (Cranelift): native speed without a C compiler (the
+    /// interpreter, with the same bits, when it cannot be built).
+    Jit,
     /// The tape interpreter.
     Interpreter,
 }
@@ -78,6 +82,7 @@ impl PathArgs {
         let evaluation = match self.backend {
             BackendFlag::Auto => Evaluation::Auto,
             BackendFlag::Native => Evaluation::Native,
+            BackendFlag::Jit => Evaluation::Jit,
             BackendFlag::Interpreter => Evaluation::Interpreter,
         };
         Ok(PathChoice {

@@ -845,7 +845,7 @@ fn wrong_lengths_panic_instead_of_reading_past_the_end() {
 // ----- errors, fallback, cache -----------------------------------------
 
 #[test]
-fn a_missing_compiler_is_a_clear_error_and_the_interpreter_takes_over() {
+fn a_missing_compiler_is_a_clear_error_and_the_jit_or_the_interpreter_takes_over() {
     // Needs no compiler: this is the path taken without one.
     let opts = options().compiler("/nonexistent/bondcell-test-cc");
     let sys = derive(&models::fig3_road()).unwrap();
@@ -854,7 +854,7 @@ fn a_missing_compiler_is_a_clear_error_and_the_interpreter_takes_over() {
         .backend(Backend::Native(opts.clone()))
         .build()
         .unwrap();
-    assert!(!plant.is_native());
+    assert_eq!(plant.evaluator(), fallback());
     let err = plant.native_error().expect("the failure is kept").clone();
     match &err {
         NativeError::NoCompiler { compiler, .. } => {
@@ -867,7 +867,7 @@ fn a_missing_compiler_is_a_clear_error_and_the_interpreter_takes_over() {
         msg.contains("no C compiler") && msg.contains("/nonexistent/bondcell-test-cc"),
         "{msg}"
     );
-    // The interpreter answers instead.
+    // The JIT (or, without the feature, the interpreter) answers instead.
     let u = [80.0, -20.0, 30.0, 1.78];
     interp.set_inputs(&u).unwrap();
     plant.set_inputs(&u).unwrap();
@@ -897,7 +897,7 @@ fn a_failing_compiler_reports_its_stderr() {
         .backend(Backend::Native(opts))
         .build()
         .unwrap();
-    assert!(!plant.is_native());
+    assert_eq!(plant.evaluator(), fallback());
     match plant.native_error() {
         Some(NativeError::CompileFailed {
             command, stderr, ..
@@ -914,6 +914,16 @@ fn a_failing_compiler_reports_its_stderr() {
         .filter(|n| !n.ends_with(".c"))
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+/// What runs when the C build fails: the JIT, or the interpreter in a
+/// build without it.
+fn fallback() -> bondcell_sim::Evaluator {
+    if cfg!(feature = "jit") {
+        bondcell_sim::Evaluator::Jit
+    } else {
+        bondcell_sim::Evaluator::Interpreter
+    }
 }
 
 fn fresh_dir(tag: &str) -> PathBuf {

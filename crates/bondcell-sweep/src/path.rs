@@ -14,10 +14,10 @@
 //! When it is not, the period is divided until it is; a stiff model (one
 //! the simulator's own test calls stiff) is left to Dormand-Prince at
 //! 10⁻⁹, with steps no longer than the period.
-//! Native code is used when the C compiler runs (the same bits as the
-//! interpreter, the interpreter otherwise).
+//! Native code is used when the C compiler runs, else the JIT (Cranelift),
+//! else the interpreter: the same bits from all three.
 
-use bondcell_sim::{Backend, Method, Plant, Trace};
+use bondcell_sim::{Backend, Evaluator, Method, Plant, Trace};
 use serde_json::{json, Value};
 
 use crate::error::JobError;
@@ -51,12 +51,16 @@ pub enum Integrator {
 /// How the equations are evaluated.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Evaluation {
-    /// Native code when the C compiler runs, else the interpreter.
+    /// Native C when the C compiler runs, else the JIT, else the
+    /// interpreter.
     #[default]
     Auto,
-    /// Native code (the interpreter, with the same bits, when it cannot
-    /// be built).
+    /// Native C (the JIT, then the interpreter, with the same bits, when
+    /// it cannot be built).
     Native,
+    /// The JIT (Cranelift), without a C compiler (the interpreter, with
+    /// the same bits, when it cannot be built).
+    Jit,
     /// The tape interpreter.
     Interpreter,
 }
@@ -88,6 +92,7 @@ impl PathChoice {
     pub fn backend(&self) -> Backend {
         match self.evaluation {
             Evaluation::Interpreter => Backend::Interpreter,
+            Evaluation::Jit => Backend::Jit,
             Evaluation::Auto | Evaluation::Native => Backend::Native(Default::default()),
         }
     }
@@ -212,19 +217,21 @@ pub fn estimated_error(m: &Method, d: f64) -> f64 {
     }
 }
 
-fn backend_name(native: bool) -> &'static str {
-    if native {
-        "native"
-    } else {
-        "interpreter"
+/// `"native"` (C), `"jit"` or `"interpreter"`: the `--backend` value
+/// that names what ran.
+pub fn backend_name(evaluator: Evaluator) -> &'static str {
+    match evaluator {
+        Evaluator::NativeC => "native",
+        Evaluator::Jit => "jit",
+        Evaluator::Interpreter => "interpreter",
     }
 }
 
 /// The path that ran as JSON (solver, step or tolerance, backend, why),
-/// with its estimated error when measured; `native` whether the plant
-/// ran native code.
-pub fn path_json(p: &RunPath, native: bool, error_kmh: Option<f64>) -> Value {
-    let backend = backend_name(native);
+/// with its estimated error when measured; `evaluator` what evaluated
+/// the plant's equations.
+pub fn path_json(p: &RunPath, evaluator: Evaluator, error_kmh: Option<f64>) -> Value {
+    let backend = backend_name(evaluator);
     let mut v = match p.method {
         Method::Rk4 { h } => json!({"solver": "rk4", "step_s": h, "backend": backend}),
         Method::Dopri5 { rtol, h_max, .. } | Method::Stiff { rtol, h_max, .. } => {
@@ -245,8 +252,8 @@ pub fn path_json(p: &RunPath, native: bool, error_kmh: Option<f64>) -> Value {
 }
 
 /// One line: "rk4, h = 0.001 s, native".
-pub fn path_text(m: &Method, native: bool) -> String {
-    let backend = backend_name(native);
+pub fn path_text(m: &Method, evaluator: Evaluator) -> String {
+    let backend = backend_name(evaluator);
     match *m {
         Method::Rk4 { h } => format!("rk4, h = {h} s, {backend}"),
         Method::Dopri5 { rtol, .. } | Method::Stiff { rtol, .. } => {

@@ -20,8 +20,8 @@ use crate::summary;
 pub struct Ran {
     /// The path.
     pub path: RunPath,
-    /// Whether native code ran (else the interpreter).
-    pub native: bool,
+    /// What evaluated the equations: native C, the JIT or the interpreter.
+    pub evaluator: bondcell_sim::Evaluator,
     /// Max speed error (km/h) estimated against the refined run.
     pub estimated_error_kmh: Option<f64>,
 }
@@ -29,14 +29,14 @@ pub struct Ran {
 impl Ran {
     /// As JSON: see [`path::path_json`].
     pub fn json(&self) -> Value {
-        path::path_json(&self.path, self.native, self.estimated_error_kmh)
+        path::path_json(&self.path, self.evaluator, self.estimated_error_kmh)
     }
 
     /// In words: the path and why, and the estimated error when measured.
     pub fn lines(&self) -> Vec<String> {
         let mut l = vec![format!(
             "{} ({})",
-            path::path_text(&self.path.method, self.native),
+            path::path_text(&self.path.method, self.evaluator),
             self.path.why
         )];
         if let Some(e) = self.estimated_error_kmh {
@@ -152,7 +152,7 @@ pub fn drive_road(
         balance,
         ran: Ran {
             path,
-            native: model.plant().is_native(),
+            evaluator: model.plant().evaluator(),
             estimated_error_kmh,
         },
     })
@@ -257,12 +257,12 @@ pub fn drive_cell(
         run,
         road: Ran {
             path: road_path,
-            native: road_model.plant().is_native(),
+            evaluator: road_model.plant().evaluator(),
             estimated_error_kmh: errors.0,
         },
         cell: Ran {
             path: cell_path,
-            native: model.plant().is_native(),
+            evaluator: model.plant().evaluator(),
             estimated_error_kmh: errors.1,
         },
     })

@@ -14,6 +14,8 @@
 //! - the README's main command (`cell --cycle udds --out DIR`, outputs
 //!   included) as a whole process, against `--baseline BIN` (another
 //!   build, e.g. the previous commit's) when given;
+//! - the same UDDS vehicle run and 1 kHz cell run on each evaluator: native
+//!   C, the JIT (Cranelift) and the interpreter, as ratios to the JIT;
 //! - a batch of 8 runs of one compiled model (the road of Fig. 3 under 8
 //!   torques) in lockstep against the same 8 runs one by one;
 //! - causality and equations of a generated chain of 10⁵ elements, read
@@ -141,6 +143,51 @@ struct Rounds {
     batch: Timings,
     singles: Timings,
     native_singles: Timings,
+    /// The vehicle run and the cell run on each of [`EVALUATORS`].
+    vehicle_by: [Timings; 3],
+    cell_by: [Timings; 3],
+}
+
+/// The evaluators compared, in the order of [`Rounds::vehicle_by`].
+const EVALUATORS: [&str; 3] = ["native C", "JIT", "interpreter"];
+
+/// The vehicle and cell models compiled for each of [`EVALUATORS`].
+struct ByEvaluator {
+    vehicles: Vec<VehicleModel>,
+    cells: Vec<CellModel>,
+}
+
+impl ByEvaluator {
+    fn new(spec: &VehicleSpec, cell: &CellSpec) -> Result<ByEvaluator, Failure> {
+        use bondcell_sim::Backend;
+        let backends = [
+            Backend::Native(Default::default()),
+            Backend::Jit,
+            Backend::Interpreter,
+        ];
+        let mut vehicles = Vec::new();
+        let mut cells = Vec::new();
+        for b in backends {
+            vehicles.push(
+                VehicleModel::with_backend(spec, b.clone())
+                    .map_err(|e| failed("the vehicle model")(e.to_string()))?,
+            );
+            cells.push(
+                CellModel::new(spec, cell, b)
+                    .map_err(|e| failed("the cell model")(e.to_string()))?,
+            );
+        }
+        Ok(ByEvaluator { vehicles, cells })
+    }
+
+    /// What each actually runs on ("native C" may be the JIT without a C
+    /// compiler, the JIT the interpreter without the feature).
+    fn ran(&self) -> Vec<&'static str> {
+        self.vehicles
+            .iter()
+            .map(|m| m.plant().evaluator_name())
+            .collect()
+    }
 }
 
 /// Everything the rounds run, prepared once.
@@ -155,6 +202,7 @@ struct Setup {
     cell_options: CellOptions,
     peer: Result<(PathBuf, PathBuf), String>,
     sweep: batch::Sweep,
+    by: ByEvaluator,
     /// RK4 steps per control sample of the vehicle's path (the hand-written
     /// loop takes the same).
     substeps: u32,
@@ -211,6 +259,7 @@ fn setup(a: &BenchArgs, tmp: &Path) -> Result<Setup, Failure> {
             .map_err(|e| format!("cannot write its script: {e}"))
     });
     let sweep = batch::Sweep::new().map_err(failed("the batch"))?;
+    let by = ByEvaluator::new(&spec, &cell_spec)?;
     let exe = std::env::current_exe()
         .map_err(|e| Failure::usage(format!("bondcell bench: where am I? {e}")))?;
     Ok(Setup {
@@ -224,6 +273,7 @@ fn setup(a: &BenchArgs, tmp: &Path) -> Result<Setup, Failure> {
         cell_options,
         peer,
         sweep,
+        by,
         substeps,
         exe,
         out_dir: tmp.join("out"),
@@ -300,6 +350,14 @@ fn round(s: &Setup, a: &BenchArgs, r: &mut Rounds) -> Result<(), Failure> {
     r.batch.0.push(batch);
     r.singles.0.push(singles);
     r.native_singles.0.push(native);
+    for k in 0..EVALUATORS.len() {
+        let (t, run) = ms(|| s.by.vehicles[k].run(&s.cycle, &s.road));
+        run.map_err(|e| failed("the vehicle run")(e.to_string()))?;
+        r.vehicle_by[k].0.push(t);
+        let (t, run) = ms(|| s.by.cells[k].run(&s.cycle, &s.cell_options));
+        run.map_err(|e| failed("the cell run")(e.to_string()))?;
+        r.cell_by[k].0.push(t);
+    }
     Ok(())
 }
 
@@ -453,7 +511,7 @@ fn print_report(s: &Setup, r: &Rounds, speed_error: f64, eq: [&Result<Timings, S
     );
     println!(
         "UDDS, HEV of Table I, 10 Hz controller ({}):",
-        bondcell_sweep::path::path_text(&s.road.method, s.model.plant().is_native())
+        bondcell_sweep::path::path_text(&s.road.method, s.model.plant().evaluator())
     );
     println!("  in-process run:               {} ms", r.vehicle.text(2));
     println!("  hand-written loop:            {} ms", r.hand.text(2));
@@ -485,7 +543,7 @@ fn print_report(s: &Setup, r: &Rounds, speed_error: f64, eq: [&Result<Timings, S
         "Test cell on UDDS, cell controller at 1 kHz ({}):",
         bondcell_sweep::path::path_text(
             &s.cell_options.vehicle.method,
-            s.cell_model.plant().is_native()
+            s.cell_model.plant().evaluator()
         )
     );
     println!("  cell run:                     {} ms", r.cell.text(1));
@@ -517,6 +575,22 @@ fn print_report(s: &Setup, r: &Rounds, speed_error: f64, eq: [&Result<Timings, S
         "  batch / native singles:       {}",
         times(&r.native_singles.ratio_to(&r.batch))
     );
+    let ran = s.by.ran();
+    for (title, by) in [
+        ("UDDS vehicle run", &r.vehicle_by),
+        ("Cell run on UDDS at 1 kHz", &r.cell_by),
+    ] {
+        println!("{title}, by evaluator (same path):");
+        for k in 0..EVALUATORS.len() {
+            println!(
+                "  {:<28}{} ms",
+                format!("{} (ran {}):", EVALUATORS[k], ran[k]),
+                by[k].text(1)
+            );
+        }
+        println!("  interpreter / JIT:            {}", times(&by[2].ratio_to(&by[1])));
+        println!("  JIT / native C:               {}", times(&by[1].ratio_to(&by[0])));
+    }
     let decls = 7 * cells_of_declarations(bondcell_lang::MAX_DECLARATIONS) + 7;
     let what = [
         format!("Causality + equations, chain of {CHAIN_ELEMENTS} elements from model text"),
@@ -539,10 +613,21 @@ fn report(
 ) -> Value {
     let sim_s = s.cycle.duration_s();
     let rt = Timings(r.cell.0.iter().map(|ms| sim_s / ms * 1e3).collect());
+    let ran = s.by.ran();
+    let by_evaluator = |by: &[Timings; 3]| {
+        json!({
+            "native_c_ms": by[0].json(),
+            "jit_ms": by[1].json(),
+            "interpreter_ms": by[2].json(),
+            "ran": { "native_c": ran[0], "jit": ran[1], "interpreter": ran[2] },
+            "interpreter_over_jit": by[2].ratio_to(&by[1]).json(),
+            "jit_over_native_c": by[1].ratio_to(&by[0]).json(),
+        })
+    };
     json!({
         "rounds": a.rounds,
         "vehicle_udds": {
-            "path": bondcell_sweep::path::path_text(&s.road.method, s.model.plant().is_native()),
+            "path": bondcell_sweep::path::path_text(&s.road.method, s.model.plant().evaluator()),
             "run_ms": r.vehicle.json(),
             "hand_written_ms": r.hand.json(),
             "model_over_hand_written": r.vehicle.ratio_to(&r.hand).json(),
@@ -559,7 +644,7 @@ fn report(
             "process_ms": r.vehicle_process.json(),
         },
         "cell_udds": {
-            "path": bondcell_sweep::path::path_text(&s.cell_options.vehicle.method, s.cell_model.plant().is_native()),
+            "path": bondcell_sweep::path::path_text(&s.cell_options.vehicle.method, s.cell_model.plant().evaluator()),
             "run_ms": r.cell.json(),
             "real_time_factor": rt.json(),
             "max_speed_error_vs_rk4_10khz_kmh": finite(speed_error),
@@ -578,6 +663,10 @@ fn report(
             "native_singles_ms": r.native_singles.json(),
             "throughput_over_singles": r.singles.ratio_to(&r.batch).json(),
             "throughput_over_native_singles": r.native_singles.ratio_to(&r.batch).json(),
+        },
+        "evaluators": {
+            "vehicle_udds": by_evaluator(&r.vehicle_by),
+            "cell_udds": by_evaluator(&r.cell_by),
         },
         "equations": match eq[0] {
             Ok(t) => json!({ "elements": CHAIN_ELEMENTS, "seconds": t.json() }),
