@@ -123,3 +123,34 @@ fn a_power_split_whose_modes_are_called_stiff_runs_adaptive_not_on_the_stiff_sol
     assert_eq!(j["path"]["solver"], "dopri5", "{}", j["path"]);
     assert_eq!(j["trace_tolerance"]["violations"], 0);
 }
+
+#[test]
+fn backend_jit_runs_the_jit_and_gives_the_interpreters_summary() {
+    // `--backend jit`: Cranelift's code, no C compiler involved; the JSON
+    // names what ran, and every figure but that name is the interpreter's
+    // to the bit.
+    let run = |backend: &str| {
+        json(&[
+            "vehicle",
+            "--cycle",
+            "eudc",
+            "--json",
+            "--solver",
+            "rk4",
+            "--backend",
+            backend,
+        ])
+    };
+    let (jit, interp) = (run("jit"), run("interpreter"));
+    assert_eq!(jit["path"]["backend"], "jit", "{}", jit["path"]);
+    assert_eq!(interp["path"]["backend"], "interpreter");
+    let without_backend = |mut j: serde_json::Value| {
+        j["path"]["backend"] = serde_json::Value::Null;
+        j.to_string()
+    };
+    assert_eq!(without_backend(jit), without_backend(interp));
+    // `native` says which compiled code ran: C when cc runs, else the JIT.
+    let native = run("native");
+    let b = native["path"]["backend"].as_str().unwrap_or_default();
+    assert!(b == "native" || b == "jit", "{b}");
+}

@@ -26,8 +26,9 @@
 //!   does what the interpreter does, with the same code:
 //!   `sin cos tan atan exp ln` (std, so the same libm), `powf`,
 //!   [`math::tanh`](crate::math::tanh) and the fused `a·tanh(x)`,
-//!   `f64::min`/`f64::max` (Rust's NaN rules), and the tables' value and
-//!   slope ([`bondcell_expr::Table`]).
+//!   `f64::min`/`f64::max` (Rust's NaN rules; on x86-64 the selects they
+//!   compile to, inline), and the tables' value and slope
+//!   ([`bondcell_expr::Table`]).
 //!
 //! All the `unsafe` of the JIT (function pointers into the generated
 //! code, the calls through them, the callbacks' table pointers, freeing
@@ -48,6 +49,14 @@ use cranelift_module::{default_libcall_names, FuncId, Linkage, Module};
 pub(crate) use exec::Kernel;
 
 use crate::tape::{Op, Tape};
+
+/// `min`/`max` as instructions (selects) rather than calls: where the
+/// selects are what Rust's `f64::min`/`max` compile to (x86-64, as the C
+/// kernels already rely on; `tests/jit.rs` checks every pair of edge
+/// values, signed zeros and NaNs included). A call keeps a kernel's live
+/// values from staying in registers (every vector register is
+/// caller-saved).
+const INLINE_MIN_MAX: bool = cfg!(target_arch = "x86_64");
 
 /// The extern functions a kernel may call, by the name it imports them as.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -253,10 +262,15 @@ fn translate(
             regs[r as usize] = Some(f64c(&mut b, v));
         }
     }
+    // Each callee imported into this function once.
+    let mut refs: Vec<(Callee, cranelift_codegen::ir::FuncRef)> = Vec::new();
     let mut callee = |b: &mut FunctionBuilder,
                       module: &mut JITModule,
                       c: Callee|
      -> Result<cranelift_codegen::ir::FuncRef, String> {
+        if let Some(&(_, r)) = refs.iter().find(|(k, _)| *k == c) {
+            return Ok(r);
+        }
         let id = match imported.iter().find(|(k, _)| *k == c) {
             Some(&(_, id)) => id,
             None => {
@@ -277,7 +291,9 @@ fn translate(
                 id
             }
         };
-        Ok(module.declare_func_in_func(id, b.func))
+        let r = module.declare_func_in_func(id, b.func);
+        refs.push((c, r));
+        Ok(r)
     };
     let call = |b: &mut FunctionBuilder, f, args: &[cranelift_codegen::ir::Value]| {
         let inst = b.ins().call(f, args);
@@ -320,6 +336,22 @@ fn translate(
             Op::MulTanh(a, c) => {
                 let f = callee(&mut b, module, Callee::MulTanh)?;
                 call(&mut b, f, &[v(a), v(c)])
+            }
+            // `f64::min`/`max` as LLVM lowers them on x86-64 (and the C
+            // kernels' `bc_min`/`bc_max`): `isnan(a) ? b : (b < a ? b : a)`,
+            // so a NaN operand yields the other and equal operands (±0) the
+            // first. Elsewhere, the call of the interpreter's own code.
+            Op::Min(a, c) | Op::Max(a, c) if INLINE_MIN_MAX => {
+                let cc = if matches!(ins.op, Op::Min(..)) {
+                    FloatCC::LessThan
+                } else {
+                    FloatCC::GreaterThan
+                };
+                let (a, c) = (v(a), v(c));
+                let better = b.ins().fcmp(cc, c, a);
+                let m = b.ins().select(better, c, a);
+                let nan = b.ins().fcmp(FloatCC::Unordered, a, a);
+                b.ins().select(nan, c, m)
             }
             Op::Min(a, c) => {
                 let f = callee(&mut b, module, Callee::Min)?;

@@ -21,6 +21,13 @@
 //! IEEE semantics (`-fno-math-errno`, `-ffp-contract=off`, never
 //! `-ffast-math`).
 //!
+//! The same module also builds without a C compiler:
+//! [`NativeModule::build_jit`] compiles its functions in process with
+//! Cranelift (feature `jit`, on by default; see `crate::jit`), into
+//! [`NativeFn`]s with the same prototype and the interpreter's bits;
+//! [`NativeLibrary::kind`] and [`NativeFn::kind`] say which compiler made
+//! them.
+//!
 //! Libraries are cached by a hash of their C source in
 //! [`NativeOptions::resolved_cache_dir`]: a build whose source is already
 //! there (the `.c` beside the `.so` is compared byte for byte) loads the

@@ -181,11 +181,20 @@ impl ByEvaluator {
     }
 
     /// What each actually runs on ("native C" may be the JIT without a C
-    /// compiler, the JIT the interpreter without the feature).
-    fn ran(&self) -> Vec<&'static str> {
+    /// compiler, the JIT the interpreter without the feature): the
+    /// vehicle's evaluator, and the cell's when it differs.
+    fn ran(&self) -> Vec<String> {
         self.vehicles
             .iter()
-            .map(|m| m.plant().evaluator_name())
+            .zip(&self.cells)
+            .map(|(v, c)| {
+                let (v, c) = (v.plant().evaluator_name(), c.plant().evaluator_name());
+                if v == c {
+                    v.to_string()
+                } else {
+                    format!("{v} (cell {c})")
+                }
+            })
             .collect()
     }
 }
@@ -582,11 +591,12 @@ fn print_report(s: &Setup, r: &Rounds, speed_error: f64, eq: [&Result<Timings, S
     ] {
         println!("{title}, by evaluator (same path):");
         for k in 0..EVALUATORS.len() {
-            println!(
-                "  {:<28}{} ms",
-                format!("{} (ran {}):", EVALUATORS[k], ran[k]),
-                by[k].text(1)
-            );
+            let name = if ran[k] == EVALUATORS[k] {
+                format!("{}:", EVALUATORS[k])
+            } else {
+                format!("{} (ran {}):", EVALUATORS[k], ran[k])
+            };
+            println!("  {name:<30}{} ms", by[k].text(1));
         }
         println!("  interpreter / JIT:            {}", times(&by[2].ratio_to(&by[1])));
         println!("  JIT / native C:               {}", times(&by[1].ratio_to(&by[0])));
