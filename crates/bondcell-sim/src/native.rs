@@ -290,7 +290,12 @@ impl<'p> NativeModule<'p> {
     /// key, the number of functions, then per function its three input
     /// lengths and its output count.
     fn meta(&self, key: u64) -> Vec<u64> {
-        let mut m = vec![0, codegen::CODEGEN_VERSION, key, self.functions.len() as u64];
+        let mut m = vec![
+            0,
+            codegen::CODEGEN_VERSION,
+            key,
+            self.functions.len() as u64,
+        ];
         for f in &self.functions {
             m.extend(self.sizes.iter().map(|&s| s as u64));
             m.push(f.len() as u64);

@@ -251,7 +251,11 @@ fn integer_powers_are_the_powi_chain_and_constants_keep_their_bits() {
     f.eval(&[1.5], &mut out);
     for (k, c) in EDGES.iter().enumerate() {
         let held = pool.as_const(roots[first_const + k]).unwrap();
-        assert_eq!(out[first_const + k].to_bits(), held.to_bits(), "constant {c:?}");
+        assert_eq!(
+            out[first_const + k].to_bits(),
+            held.to_bits(),
+            "constant {c:?}"
+        );
     }
 }
 
@@ -337,7 +341,13 @@ fn random_dags_match_bit_for_bit() {
         let points: Vec<Vec<f64>> = (0..300)
             .map(|_| (0..4).map(|_| rng.value()).collect())
             .collect();
-        check(&format!("random DAG {round}"), &pool, &vars, &roots, &points);
+        check(
+            &format!("random DAG {round}"),
+            &pool,
+            &vars,
+            &roots,
+            &points,
+        );
     }
 }
 
@@ -581,7 +591,13 @@ fn without_a_c_compiler_native_runs_the_jit() {
     let lib = plant.native_library().expect("the JIT's library");
     assert_eq!(lib.kind(), NativeKind::Jit);
     assert_eq!(lib.path(), std::path::Path::new(""));
-    compare_plants("fig3_road, Native without cc", &mut interp, &mut plant, &mut Rng(5), 200);
+    compare_plants(
+        "fig3_road, Native without cc",
+        &mut interp,
+        &mut plant,
+        &mut Rng(5),
+        200,
+    );
 }
 
 #[test]

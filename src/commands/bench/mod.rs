@@ -598,8 +598,14 @@ fn print_report(s: &Setup, r: &Rounds, speed_error: f64, eq: [&Result<Timings, S
             };
             println!("  {name:<30}{} ms", by[k].text(1));
         }
-        println!("  interpreter / JIT:            {}", times(&by[2].ratio_to(&by[1])));
-        println!("  JIT / native C:               {}", times(&by[1].ratio_to(&by[0])));
+        println!(
+            "  interpreter / JIT:            {}",
+            times(&by[2].ratio_to(&by[1]))
+        );
+        println!(
+            "  JIT / native C:               {}",
+            times(&by[1].ratio_to(&by[0]))
+        );
     }
     let decls = 7 * cells_of_declarations(bondcell_lang::MAX_DECLARATIONS) + 7;
     let what = [

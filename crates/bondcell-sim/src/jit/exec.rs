@@ -82,7 +82,9 @@ impl Kernel {
     /// for this layout (fact 2 and 3 of the module notes).
     pub(crate) fn new(code: &Arc<Code>, id: FuncId, sizes: [usize; 3], n_out: usize) -> Kernel {
         let guard = code.module.lock().unwrap_or_else(|e| e.into_inner());
-        let module = guard.as_ref().expect("the code is alive while a kernel is made");
+        let module = guard
+            .as_ref()
+            .expect("the code is alive while a kernel is made");
         let p = module.get_finalized_function(id);
         // SAFETY: `p` is the entry of a finalised function Cranelift
         // compiled with exactly the `KernelFn` signature (fact 2); it stays
