@@ -308,7 +308,7 @@ impl Shape<'_> {
                 .trace
                 .time
                 .last()
-                .map_or(true, |&last| last < stop - 1e-12 * stop.abs().max(1.0))
+                .is_none_or(|&last| last < stop - 1e-12 * stop.abs().max(1.0))
             {
                 record(lane, t, None);
             }

@@ -579,7 +579,7 @@ impl Simulation {
                 if trace
                     .time
                     .last()
-                    .map_or(true, |&last| last < t_end - 1e-12 * t_end.abs().max(1.0))
+                    .is_none_or(|&last| last < t_end - 1e-12 * t_end.abs().max(1.0))
                 {
                     self.plant.outputs(self.t, &self.x, &mut y)?;
                     trace.push(self.t, &self.x, &y, self.plant.inputs());
