@@ -165,3 +165,34 @@ fn an_automatic_rk4_run_that_diverges_is_run_again_on_adaptive_steps() {
     assert_ne!(code, 0, "RK4 asked for by name diverges: {err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn backend_jit_runs_the_jit_and_gives_the_interpreters_summary() {
+    // `--backend jit`: Cranelift's code, no C compiler involved; the JSON
+    // names what ran, and every figure but that name is the interpreter's
+    // to the bit.
+    let run = |backend: &str| {
+        json(&[
+            "vehicle",
+            "--cycle",
+            "eudc",
+            "--json",
+            "--solver",
+            "rk4",
+            "--backend",
+            backend,
+        ])
+    };
+    let (jit, interp) = (run("jit"), run("interpreter"));
+    assert_eq!(jit["path"]["backend"], "jit", "{}", jit["path"]);
+    assert_eq!(interp["path"]["backend"], "interpreter");
+    let without_backend = |mut j: serde_json::Value| {
+        j["path"]["backend"] = serde_json::Value::Null;
+        j.to_string()
+    };
+    assert_eq!(without_backend(jit), without_backend(interp));
+    // `native` says which compiled code ran: C when cc runs, else the JIT.
+    let native = run("native");
+    let b = native["path"]["backend"].as_str().unwrap_or_default();
+    assert!(b == "native" || b == "jit", "{b}");
+}
