@@ -2,10 +2,7 @@
 //! from the command line. Parse the flags, resolve them, act (in that
 //! order); each subcommand lives in `commands/`.
 
-mod commands;
-mod exit;
-mod model_file;
-mod output;
+use bondcell::{commands, output};
 
 use std::path::PathBuf;
 use std::process::ExitCode;

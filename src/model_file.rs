@@ -39,9 +39,7 @@ pub fn load(path: &Path) -> Result<Model, Failure> {
 /// The state equations of a loaded model; when there are none, the
 /// problems as `check` reports them, at the lines of the file (exit 1).
 pub fn derive(model: &Model) -> Result<bondcell_equations::EquationSystem, Failure> {
-    let c = bondcell_causality::assign(&model.graph);
-    bondcell_equations::derive_with(&model.graph, &c).map_err(|e| {
-        let diags = crate::commands::check::diagnostics(model, &c, Some(&e));
+    derive_located(model).map_err(|diags| {
         let report = render_all(&model.source, &diags);
         Failure::model(format!(
             "{report}{}: no state equations (see `bondcell check {}`)",
@@ -49,6 +47,16 @@ pub fn derive(model: &Model) -> Result<bondcell_equations::EquationSystem, Failu
             model.source.name()
         ))
     })
+}
+
+/// The state equations of a loaded model, or the problems as `check`
+/// reports them, each with its place in the file.
+pub fn derive_located(
+    model: &Model,
+) -> Result<bondcell_equations::EquationSystem, Vec<bondcell_lang::Diagnostic>> {
+    let c = bondcell_causality::assign(&model.graph);
+    bondcell_equations::derive_with(&model.graph, &c)
+        .map_err(|e| crate::commands::check::diagnostics(model, &c, Some(&e)))
 }
 
 /// Parse `name=value` settings (`--set m=2`).

@@ -113,6 +113,13 @@ fn stroke_name(
     }
 }
 
+/// The causality report of `check --json` for a loaded model.
+pub fn report(model: &Model) -> Value {
+    let c = assign(&model.graph);
+    let equations = bondcell_equations::derive_with(&model.graph, &c);
+    report_json(model, &c, &equations)
+}
+
 fn report_json(
     model: &Model,
     c: &bondcell_causality::Causality,

@@ -79,6 +79,72 @@ fn bode_request(
     ))
 }
 
+/// The plant of a linearisation: the model with its parameter values,
+/// recording `outputs` (those of the model when empty).
+pub fn plant(
+    sys: &bondcell_equations::EquationSystem,
+    set: &[(String, f64)],
+    outputs: &[&str],
+) -> Result<Plant, Failure> {
+    let mut builder = Plant::builder(sys);
+    if !outputs.is_empty() {
+        builder = builder.outputs(outputs);
+    }
+    for (n, v) in set {
+        builder = builder.set(n, *v);
+    }
+    builder
+        .build()
+        .map_err(|e| Failure::usage(format!("bondcell linearize: {e}")))
+}
+
+/// The operating point: states and inputs as given, the others at their
+/// initial value and zero.
+pub fn operating_point(
+    plant: &Plant,
+    states: &[(String, f64)],
+    inputs: &[(String, f64)],
+) -> Result<(Vec<f64>, Vec<f64>), Failure> {
+    let mut x = plant.initial_state().to_vec();
+    for (n, v) in states {
+        let i = plant
+            .state_names()
+            .iter()
+            .position(|s| s == n)
+            .ok_or_else(|| {
+                Failure::usage(format!(
+                    "bondcell linearize: no state `{n}` (states: {})",
+                    plant.state_names().join(", ")
+                ))
+            })?;
+        x[i] = *v;
+    }
+    let mut u = vec![0.0; plant.input_names().len()];
+    for (n, v) in inputs {
+        let i = plant.input_index(n).ok_or_else(|| {
+            Failure::usage(format!(
+                "bondcell linearize: no input `{n}` (inputs: {})",
+                plant.input_names().join(", ")
+            ))
+        })?;
+        u[i] = *v;
+    }
+    Ok((x, u))
+}
+
+/// A, B, C, D at (`t`, `x`, `u`) and the eigenvalues of A.
+pub fn continuous(
+    plant: &mut Plant,
+    t: f64,
+    x: &[f64],
+    u: &[f64],
+) -> Result<(bondcell_sim::Linearization, Vec<bondcell_sim::Eigenvalue>), Failure> {
+    let lin = linearize(plant, t, x, u).map_err(|e| Failure::model(e.to_string()))?;
+    let ev = eigenvalues(&lin.a, lin.n)
+        .ok_or_else(|| Failure::model("the eigenvalue iteration did not converge"))?;
+    Ok((lin, ev))
+}
+
 /// Run `linearize` at time `t` with the given states and inputs (zero
 /// unless set).
 pub fn run(
@@ -98,46 +164,22 @@ pub fn run(
     let (inputs, channel_input) = split_inputs(inputs, view.bode.is_some())?;
     let model = model_file::load(path)?;
     let sys = model_file::derive(&model)?;
-    let mut builder = Plant::builder(&sys);
-    if let Some(y) = view.bode.as_ref().and_then(|b| b.output.as_deref()) {
-        builder = builder.outputs(&[y]);
-    }
-    for (n, v) in model_file::settings(set, "set")? {
-        builder = builder.set(&n, v);
-    }
-    let mut plant = builder
-        .build()
-        .map_err(|e| Failure::usage(format!("bondcell linearize: {e}")))?;
-    let mut x = plant.initial_state().to_vec();
-    for (n, v) in model_file::settings(states, "state")? {
-        let i = plant
-            .state_names()
-            .iter()
-            .position(|s| *s == n)
-            .ok_or_else(|| {
-                Failure::usage(format!(
-                    "bondcell linearize: no state `{n}` (states: {})",
-                    plant.state_names().join(", ")
-                ))
-            })?;
-        x[i] = v;
-    }
-    let mut u = vec![0.0; plant.input_names().len()];
-    for (n, v) in model_file::settings(&inputs, "input")? {
-        let i = plant.input_index(&n).ok_or_else(|| {
-            Failure::usage(format!(
-                "bondcell linearize: no input `{n}` (inputs: {})",
-                plant.input_names().join(", ")
-            ))
-        })?;
-        u[i] = v;
-    }
+    let outputs: Vec<&str> = view
+        .bode
+        .as_ref()
+        .and_then(|b| b.output.as_deref())
+        .into_iter()
+        .collect();
+    let mut plant = plant(&sys, &model_file::settings(set, "set")?, &outputs)?;
+    let (x, u) = operating_point(
+        &plant,
+        &model_file::settings(states, "state")?,
+        &model_file::settings(&inputs, "input")?,
+    )?;
     if view.sampled {
         return sampled(&plant, &x, &u, as_json);
     }
-    let lin = linearize(&mut plant, t, &x, &u).map_err(|e| Failure::model(e.to_string()))?;
-    let ev = eigenvalues(&lin.a, lin.n)
-        .ok_or_else(|| Failure::model("the eigenvalue iteration did not converge"))?;
+    let (lin, ev) = continuous(&mut plant, t, &x, &u)?;
     if let (Some(flags), Some(input)) = (&view.bode, channel_input) {
         let (req, u) = bode_request(flags, input, &plant)?;
         // The builder was given the one output: it is the last.

@@ -177,9 +177,9 @@ pub fn run(o: &Options) -> Outcome {
     Ok(Status::Ok)
 }
 
-/// Inputs over time read from a CSV file, held from each row to the next:
-/// a sampled controller at the file's spacing.
-struct InputTable {
+/// Inputs over time read from a CSV file (or given as columns), held from
+/// each row to the next: a sampled controller at the file's spacing.
+pub struct InputTable {
     period: f64,
     /// (input index, values by row).
     columns: Vec<(usize, Vec<f64>)>,
@@ -188,12 +188,31 @@ struct InputTable {
 impl InputTable {
     /// Read `path`: a `t` column from 0, evenly spaced, and columns named
     /// after inputs of the model; every value finite.
-    fn load(path: &Path, inputs: &[String]) -> Result<InputTable, Failure> {
-        let place = path.display();
+    pub fn load(path: &Path, inputs: &[String]) -> Result<InputTable, Failure> {
+        let place = path.display().to_string();
         let table = bondcell_plot::read_csv_file(path)
             .map_err(|e| Failure::usage(format!("bondcell simulate: {place}: {e}")))?;
-        let bad = |m: String| Failure::usage(format!("bondcell simulate: {place}: {m}"));
         let t = table.column("t").unwrap_or_default().to_vec();
+        let columns: Vec<(String, Vec<f64>)> = table
+            .names()
+            .iter()
+            .skip(1)
+            .map(|n| (n.to_string(), table.column(n).unwrap_or_default().to_vec()))
+            .collect();
+        InputTable::from_columns(&place, &t, &columns, inputs)
+    }
+
+    /// The same from columns (the Python package's `inputs`): `t` from 0,
+    /// evenly spaced, and columns named after inputs of the model, every
+    /// value finite; `place` names them in messages, whose line numbers
+    /// are those of a CSV file with a header row.
+    pub fn from_columns(
+        place: &str,
+        t: &[f64],
+        given: &[(String, Vec<f64>)],
+        inputs: &[String],
+    ) -> Result<InputTable, Failure> {
+        let bad = |m: String| Failure::usage(format!("bondcell simulate: {place}: {m}"));
         if t.len() < 2 {
             return Err(bad("needs at least two rows of inputs".into()));
         }
@@ -215,7 +234,7 @@ impl InputTable {
             }
         }
         let mut columns = Vec::new();
-        for name in table.names().iter().skip(1) {
+        for (name, values) in given {
             let Some(index) = inputs.iter().position(|n| n == name) else {
                 return Err(bad(format!(
                     "column `{name}` is not an input of the model (inputs: {})",
@@ -226,14 +245,20 @@ impl InputTable {
                     }
                 )));
             };
-            let values = table.column(name).unwrap_or_default().to_vec();
+            if values.len() != t.len() {
+                return Err(bad(format!(
+                    "column `{name}` has {} values for {} times",
+                    values.len(),
+                    t.len()
+                )));
+            }
             if let Some(k) = values.iter().position(|v| !v.is_finite()) {
                 return Err(bad(format!(
                     "line {}, column `{name}`: not a finite number",
                     k + 2
                 )));
             }
-            columns.push((index, values));
+            columns.push((index, values.clone()));
         }
         if columns.is_empty() {
             return Err(bad("no input column besides `t`".into()));

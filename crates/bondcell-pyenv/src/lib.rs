@@ -312,3 +312,116 @@ pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), String> {
         .collect::<Result<Vec<_>, String>>()?;
     Ok((header, rows))
 }
+
+/// A virtual environment of several pinned packages (the Python package's
+/// test tools), made like a [`Peer`]'s: under the target directory, on
+/// first use, locked, ready once its marker names every pin.
+#[derive(Clone, Copy, Debug)]
+pub struct Toolset {
+    /// Its directory's name under the target directory.
+    pub name: &'static str,
+    /// `package==version` pins, as pip takes them.
+    pub pins: &'static [&'static str],
+    /// Set to `1` to skip the tests that need it (with a warning).
+    pub skip_env: &'static str,
+}
+
+impl Toolset {
+    /// `<target>/<name>`.
+    pub fn venv_dir(&self) -> PathBuf {
+        target_dir().join(self.name)
+    }
+
+    fn marker_text(&self) -> String {
+        format!("{}\n", self.pins.join("\n"))
+    }
+
+    fn marker(venv: &Path) -> PathBuf {
+        venv.join("bondcell-toolset-ready")
+    }
+
+    /// The environment, made now if needed; the error says why it cannot
+    /// be had.
+    pub fn ensure(&self) -> Result<PythonEnv, String> {
+        let venv = self.venv_dir();
+        let ready = |v: &Path| {
+            std::fs::read_to_string(Self::marker(v)).is_ok_and(|m| m == self.marker_text())
+                && python_of(v).is_file()
+        };
+        if ready(&venv) {
+            return Ok(Peer::found(venv, None));
+        }
+        let parent = venv.parent().unwrap_or(Path::new("."));
+        std::fs::create_dir_all(parent)
+            .map_err(|e| format!("cannot create `{}`: {e}", parent.display()))?;
+        let mut lock_name = venv.as_os_str().to_owned();
+        lock_name.push(".lock");
+        let _lock = lock(Path::new(&lock_name))?;
+        if ready(&venv) {
+            return Ok(Peer::found(venv, None));
+        }
+        let start = Instant::now();
+        let _ = std::fs::remove_dir_all(&venv);
+        let python = std::env::var_os(PYTHON_ENV)
+            .filter(|p| !p.is_empty())
+            .map(PathBuf::from)
+            .unwrap_or_else(|| PathBuf::from("python3"));
+        run(
+            Command::new(&python).arg("-m").arg("venv").arg(&venv),
+            &format!("creating the virtual environment `{}`", venv.display()),
+        )?;
+        run(
+            Command::new(python_of(&venv))
+                .args([
+                    "-m",
+                    "pip",
+                    "install",
+                    "--disable-pip-version-check",
+                    "--no-input",
+                    "--retries",
+                    "2",
+                    "--timeout",
+                    "30",
+                ])
+                .args(self.pins),
+            &format!(
+                "installing {} into `{}`",
+                self.pins.join(" "),
+                venv.display()
+            ),
+        )?;
+        std::fs::write(Self::marker(&venv), self.marker_text())
+            .map_err(|e| format!("cannot write the marker in `{}`: {e}", venv.display()))?;
+        let took = start.elapsed();
+        eprintln!(
+            "installed {} into {} in {:.1} s (cached for later runs)",
+            self.pins.join(" "),
+            venv.display(),
+            took.as_secs_f64()
+        );
+        Ok(Peer::found(venv, Some(took)))
+    }
+
+    /// The environment for test `test`, or `None` (with a warning) when
+    /// the skip variable is `1`.
+    ///
+    /// # Panics
+    /// When the environment cannot be had and the variable is not set.
+    pub fn require(&self, test: &str) -> Option<PythonEnv> {
+        if std::env::var(self.skip_env).is_ok_and(|v| v == "1") {
+            eprintln!("warning: {test}: skipped, {}=1", self.skip_env);
+            return None;
+        }
+        match self.ensure() {
+            Ok(env) => Some(env),
+            Err(e) => panic!(
+                "{test}: needs {} in a Python virtual environment, which cannot be had:\n{e}\n\n\
+                 The test installs them by itself from PyPI into {}. Connect to PyPI, or set \
+                 {}=1 to skip (with a warning).",
+                self.pins.join(" "),
+                self.venv_dir().display(),
+                self.skip_env
+            ),
+        }
+    }
+}

@@ -56,4 +56,4 @@ pub use plant::{Backend, CompiledPlant, Overrides, Plant, PlantBuilder};
 pub use simulation::{Controller, Simulation, StepStatus, EVENT_TOLERANCE};
 pub use solver::{choose_method, Method, Stats};
 pub use tape::Tape;
-pub use trace::{write_atomically, Trace};
+pub use trace::{clean_time, write_atomically, Trace};

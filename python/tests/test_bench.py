@@ -1,0 +1,127 @@
+"""Benchmarks, as ratios measured in one run (medians and spread printed):
+behind the `heavy` marker, run with `pytest -m heavy -s python/tests`.
+
+- the Python overhead of a UDDS vehicle run: at most 5 % of the run
+  inside Rust;
+- run_many on this machine's cores against a serial loop: at least 1.6x
+  on 2 cores;
+- a 1,000-run sweep (vehicle mass x cell inertia x gains, UDDS on the
+  cell) on a 2-worker Dask LocalCluster: the same table as the serial
+  sweep, and again with a worker killed mid-sweep (Dask reruns its tasks;
+  every row once).
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import threading
+import time
+from typing import Any
+
+import pytest
+
+import bondcell
+
+pytestmark = pytest.mark.heavy
+
+
+def spread(xs: list[float]) -> str:
+    return f"median {statistics.median(xs):.4f} s, min {min(xs):.4f}, max {max(xs):.4f}, n={len(xs)}"
+
+
+def test_python_overhead_of_a_udds_vehicle_run() -> None:
+    car = bondcell.Vehicle()
+    bondcell.run_vehicle(car, "udds")  # warm: cycle tables, native code
+    rust, python = [], []
+    for _ in range(15):
+        # Interleaved, so that load on the machine hits both alike.
+        rust.extend(bondcell._bondcell._time_vehicle_run(car._inner, "udds", 1))
+        start = time.perf_counter()
+        r = bondcell.run_vehicle(car, "udds")
+        python.append(time.perf_counter() - start)
+        assert len(r) > 13000
+    overhead = statistics.median(python) / statistics.median(rust) - 1.0
+    print(f"\nUDDS vehicle run: Rust {spread(rust)}; from Python {spread(python)}; "
+          f"overhead {100 * overhead:.2f} %")
+    assert overhead <= 0.05
+
+
+def test_run_many_against_a_serial_loop() -> None:
+    jobs: list[dict[str, Any]] = [
+        {"vehicle": None, "cycle": "udds", "set": {"vehicle.test_mass": f"{1200 + 20 * i} kg"}}
+        for i in range(8)
+    ]
+    cars = [bondcell.Vehicle().set("vehicle.test_mass", f"{1200 + 20 * i} kg") for i in range(8)]
+    bondcell.run_many(jobs[:2])
+    serial, parallel = [], []
+    for _ in range(3):
+        start = time.perf_counter()
+        loop = [bondcell.run_vehicle(c, "udds").summary for c in cars]
+        serial.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        many = bondcell.run_many(jobs)
+        parallel.append(time.perf_counter() - start)
+        assert many == loop
+    ratio = statistics.median(serial) / statistics.median(parallel)
+    print(f"\n8 UDDS runs on {os.cpu_count()} cores: serial loop {spread(serial)}; "
+          f"run_many {spread(parallel)}; throughput {ratio:.2f}x")
+    assert ratio >= 1.6
+
+
+def hev_on_cell(runs: int) -> dict[str, Any]:
+    """Vehicle mass x cell inertia x the virtual vehicle's gains (LHS),
+    UDDS on the cell."""
+    masses = [f"{1100 + 50 * i} kg" for i in range(10)]
+    inertias = [f"{0.2 + 0.05 * i:.2f} kg m^2" for i in range(10)]
+    return {
+        "vehicle": "vehicles/paper_hev.toml",
+        "cell": "cells/paper_cell.toml",
+        "cycle": "udds",
+        "keep": ["max_speed_error_kmh", "rms_torque_error_nm", "energy_j.returned_to_grid",
+                 "cell_limits.tripped"],
+        "grid": {"vehicle.test_mass": masses, "cell.inertia": inertias},
+        "lhs": {"samples": runs // 100, "seed": 2026,
+                "ranges": {"cell.controller.kp": [25, 100], "cell.controller.ki": [1000, 5000]}},
+    }
+
+
+def test_thousand_run_sweep_on_dask_equals_serial_and_survives_a_killed_worker() -> None:
+    distributed = pytest.importorskip("distributed")
+    runs = int(os.environ.get("BONDCELL_SWEEP_RUNS", "1000"))
+    spec = hev_on_cell(runs)
+    start = time.perf_counter()
+    serial = bondcell.sweep(spec)
+    took_serial = time.perf_counter() - start
+    assert len(serial) == runs and serial["error"].isna().all()
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, host="127.0.0.1") as cluster:
+        with distributed.Client(cluster) as client:
+            start = time.perf_counter()
+            on_dask = bondcell.sweep(spec, client)
+            took_dask = time.perf_counter() - start
+            assert on_dask.equals(serial)
+
+            # Again, killing a worker's process once tasks are under way.
+            killed: list[str] = []
+
+            def kill_one() -> None:
+                time.sleep(max(5.0, took_dask / 4))
+                workers = client.scheduler_info()["workers"]
+                addr, info = next(iter(workers.items()))
+                pid = client.run(os.getpid, workers=[addr])[addr]
+                os.kill(pid, 9)
+                killed.append(f"{addr} (pid {pid})")
+
+            t = threading.Thread(target=kill_one)
+            t.start()
+            start = time.perf_counter()
+            again = bondcell.sweep(spec, client)
+            took_again = time.perf_counter() - start
+            t.join()
+            assert killed, "no worker was killed"
+            assert again.equals(serial)
+            assert again["run_id"].is_unique and len(again) == runs
+    print(f"\n{runs}-run cell sweep: serial (threads) {took_serial:.1f} s; "
+          f"Dask LocalCluster 2 workers {took_dask:.1f} s; with {killed[0]} killed {took_again:.1f} s; "
+          "tables equal")

@@ -1,0 +1,110 @@
+"""bondcell.Vehicle and bondcell.Cell, run_vehicle and run_cell, against
+the command line (to the bit), and the located refusals of data files."""
+
+from __future__ import annotations
+
+import math
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import bondcell
+from conftest import assert_same_bits, cli_json, run_cli
+
+
+def test_run_vehicle_equals_the_cli(cli: Path, tmp_path: Path) -> None:
+    out = tmp_path / "v.csv"
+    summary = cli_json(run_cli(cli, "vehicle", "--vehicle", "vehicles/paper_hev.toml",
+                               "--set", "road_load.a=24.153 lbf", "--set", "road_load.b=0.33502 lbf/mph",
+                               "--set", "road_load.c=0.014096 lbf/mph^2", "--cycle", "hwfet",
+                               "--out", str(out), "--json"))
+    car = (bondcell.Vehicle.load("vehicles/paper_hev.toml")
+           .set("road_load.a", "24.153 lbf").set("road_load.b", "0.33502 lbf/mph")
+           .set("road_load.c", "0.014096 lbf/mph^2"))
+    r = bondcell.run_vehicle(car, "hwfet")
+    assert_same_bits(r, out)
+    assert r.summary == summary
+    # The summary's energy balance closes to round-off.
+    assert abs(r.summary["energy_balance_relative"]) < 1e-6
+
+
+def test_run_vehicle_numbers_as_si(cli: Path, tmp_path: Path) -> None:
+    out = tmp_path / "v.csv"
+    summary = cli_json(run_cli(cli, "vehicle", "--set", "vehicle.test_mass=1500",
+                               "--cycle", "udds", "--dt-out", "0.5", "--out", str(out), "--json"))
+    r = bondcell.run_vehicle(bondcell.Vehicle().set("vehicle.test_mass", 1500), "udds", dt_out=0.5)
+    assert_same_bits(r, out)
+    assert r.summary == summary
+
+
+def test_run_cell_equals_the_cli(cli: Path, tmp_path: Path) -> None:
+    summary = cli_json(run_cli(cli, "cell", "--cycle", "eudc", "--set", "cell.inertia=0.3 kg m^2",
+                               "--out", str(tmp_path), "--json"))
+    r = bondcell.run_cell(bondcell.Vehicle(), bondcell.Cell().set("cell.inertia", "0.3 kg m^2"), "eudc")
+    assert_same_bits(r, tmp_path / "cell_eudc.csv")
+    assert r.summary == summary
+    # The cell follows the road within a small fraction of a km/h.
+    assert r.summary["max_speed_error_kmh"] < 0.1
+    assert np.max(np.abs(r["v_cell_kmh"] - r["v_road_kmh"])) == pytest.approx(
+        r.summary["max_speed_error_kmh"], rel=1e-9)
+
+
+def test_wrong_key_path_names_the_key_and_the_override() -> None:
+    with pytest.raises(bondcell.SpecError) as e:
+        bondcell.Vehicle().set("road_load.q", "24 lbf")
+    assert e.value.key == "road_load.q" and e.value.override == "road_load.q=24 lbf"
+    assert "unknown key" in e.value.reason
+    assert isinstance(e.value, ValueError)
+
+
+def test_unit_that_does_not_parse_or_fit() -> None:
+    with pytest.raises(bondcell.SpecError, match="furlong") as e:
+        bondcell.Vehicle().set("vehicle.test_mass", "3 furlong")
+    assert e.value.key == "vehicle.test_mass"
+    with pytest.raises(bondcell.SpecError) as e:
+        bondcell.Cell().set("cell.inertia", "3 kg")
+    assert e.value.key == "cell.inertia"
+
+
+def test_nan_and_impossible_values_are_refused() -> None:
+    with pytest.raises(bondcell.SpecError) as e:
+        bondcell.Vehicle().set("vehicle.test_mass", math.nan)
+    assert e.value.key == "vehicle.test_mass"
+    with pytest.raises(bondcell.SpecError, match="greater than zero"):
+        bondcell.Vehicle().set("vehicle.test_mass", -3)
+    with pytest.raises(TypeError):
+        bondcell.Vehicle().set("vehicle.test_mass", [1, 2])  # type: ignore[arg-type]
+
+
+def test_a_file_error_has_file_line_and_column(tmp_path: Path) -> None:
+    f = tmp_path / "car.toml"
+    f.write_text('base = "paper_hev"\n\n[vehicle]\ntest_mass = "12 parsecs"\n')
+    with pytest.raises(bondcell.SpecError) as e:
+        bondcell.Vehicle.load(f)
+    assert (e.value.file, e.value.line, e.value.key) == (str(f), 4, "vehicle.test_mass")
+    assert e.value.column == 13
+    again = pickle.loads(pickle.dumps(e.value))
+    assert (again.file, again.line, again.column, again.key) == (str(f), 4, 13, "vehicle.test_mass")
+
+
+def test_a_refused_set_leaves_the_vehicle_as_it_was() -> None:
+    car = bondcell.Vehicle().set("vehicle.test_mass", "1400 kg")
+    with pytest.raises(bondcell.SpecError):
+        car.set("road_load.q", 1)
+    assert car.overrides == ["vehicle.test_mass=1400 kg"]
+    other = car.copy().set("vehicle.test_mass", 1500)
+    assert car.overrides == ["vehicle.test_mass=1400 kg"] and len(other.overrides) == 2
+    mass = [p for p in car.parameters() if p["path"] == "vehicle.test_mass"]
+    assert mass and float(mass[0]["value"]) == 1400.0
+
+
+def test_bad_cycle_and_dt_out() -> None:
+    with pytest.raises(bondcell.UsageError, match="neither a standard cycle"):
+        bondcell.run_vehicle(None, "nocycle")
+    with pytest.raises(bondcell.UsageError, match="positive"):
+        bondcell.run_vehicle(None, "udds", dt_out=math.nan)
+    with pytest.raises(bondcell.UsageError, match="unit"):
+        bondcell.run_vehicle(None, "udds", unit="furlong/h")
+    assert "udds" in bondcell.cycles()
