@@ -77,6 +77,10 @@ def run_vehicle(
     dt_out: float = 0.1,
     unit: str | None = None,
     balance_soc: bool = False,
+    solver: str = "auto",
+    step: float | None = None,
+    backend: str = "auto",
+    check_accuracy: bool = False,
 ) -> _Columns: ...
 def run_cell(
     vehicle: Vehicle,
@@ -84,6 +88,10 @@ def run_cell(
     cycle: str = "udds",
     dt_out: float = 0.1,
     unit: str | None = None,
+    solver: str = "auto",
+    step: float | None = None,
+    backend: str = "auto",
+    check_accuracy: bool = False,
 ) -> _Columns: ...
 def cycles() -> list[tuple[str, str]]: ...
 def run_many(jobs: list[dict[str, Any]], threads: int | None = None) -> list[str | BaseException]: ...

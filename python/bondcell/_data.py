@@ -4,11 +4,10 @@ with overrides; run_vehicle and run_cell."""
 from __future__ import annotations
 
 import os
-from typing import Any
+from typing import Any, Literal
 
 from . import _bondcell
 from ._result import Result
-
 
 
 def _parameters(rows: list[tuple[str, str, str, str]]) -> list[dict[str, str]]:
@@ -159,6 +158,16 @@ def _cell(path: str | None, overrides: list[str]) -> Cell:
     return c
 
 
+#: The integrators of ``solver=``: RK4 at the control samples (or the
+#: period divided while the model's fastest mode needs it) unless the
+#: model is stiff (then Dormand-Prince at 1e-9) for ``"auto"``.
+Solver = Literal["auto", "rk4", "dopri5", "stiff"]
+
+#: How the equations are evaluated: native code when the C compiler runs
+#: (``"auto"``, ``"native"``; the same bits), or the tape interpreter.
+Backend = Literal["auto", "native", "interpreter"]
+
+
 def run_vehicle(
     vehicle: Vehicle | None = None,
     cycle: str | os.PathLike[str] = "udds",
@@ -166,16 +175,34 @@ def run_vehicle(
     dt_out: float = 0.1,
     unit: str | None = None,
     balance_soc: bool = False,
+    solver: Solver = "auto",
+    step: float | None = None,
+    backend: Backend = "auto",
+    check_accuracy: bool = False,
 ) -> Result:
     """Drive ``vehicle`` (the paper's HEV by default) on the road over
     ``cycle`` (a standard cycle, see :func:`cycles`, or a CSV file whose
     speed is in ``unit``: ``km/h``, ``mph`` or ``m/s``), as ``bondcell
     vehicle`` does: the CSV's columns every ``dt_out`` seconds and the JSON
     summary (fuel, SAE J2951 drive quality, EPA trace tolerance, energy
-    balance) as ``result.summary``. The GIL is released while it runs."""
+    balance, and ``path``: how it was integrated and why) as
+    ``result.summary``. The GIL is released while it runs.
+
+    The path is the command line's: ``solver`` (``--solver``: ``"auto"``,
+    RK4 at the control samples unless the model is stiff; ``"rk4"``,
+    ``"dopri5"``, ``"stiff"``), ``step`` (``--step``, RK4's step in
+    seconds, with ``solver="rk4"`` only), ``backend`` (``--backend``:
+    ``"auto"``, ``"native"``, ``"interpreter"``) and ``check_accuracy``
+    (``--check-accuracy``: a second, refined run and the estimated error
+    in ``summary["path"]["estimated_error"]``). The same keywords give the
+    same bits as the same flags. A bad value raises
+    :class:`bondcell.UsageError` naming the keyword."""
     v = vehicle if vehicle is not None else Vehicle()
     return Result(
-        *_bondcell.run_vehicle(v._inner, os.fspath(cycle), float(dt_out), unit, bool(balance_soc))
+        *_bondcell.run_vehicle(
+            v._inner, os.fspath(cycle), float(dt_out), unit, bool(balance_soc),
+            solver, None if step is None else float(step), backend, bool(check_accuracy),
+        )
     )
 
 
@@ -186,14 +213,28 @@ def run_cell(
     *,
     dt_out: float = 0.1,
     unit: str | None = None,
+    solver: Solver = "auto",
+    step: float | None = None,
+    backend: Backend = "auto",
+    check_accuracy: bool = False,
 ) -> Result:
     """Drive ``vehicle``'s powertrain on the test cell ``cell`` (the paper's
     car and cell by default) over ``cycle``, and on the road to compare, as
     ``bondcell cell`` does: the columns of ``cell_CYCLE.csv`` and the JSON
-    summary (speed and torque errors, energy through the cell, limits)."""
+    summary (speed and torque errors, energy through the cell, limits, and
+    ``path``: how the road and the cell run were integrated).
+
+    ``solver``, ``step``, ``backend`` and ``check_accuracy`` are the
+    command line's ``--solver``, ``--step``, ``--backend`` and
+    ``--check-accuracy`` (see :func:`run_vehicle`), for both runs."""
     v = vehicle if vehicle is not None else Vehicle()
     c = cell if cell is not None else Cell()
-    return Result(*_bondcell.run_cell(v._inner, c._inner, os.fspath(cycle), float(dt_out), unit))
+    return Result(
+        *_bondcell.run_cell(
+            v._inner, c._inner, os.fspath(cycle), float(dt_out), unit,
+            solver, None if step is None else float(step), backend, bool(check_accuracy),
+        )
+    )
 
 
 def cycles() -> dict[str, str]:

@@ -22,7 +22,10 @@ if TYPE_CHECKING:
 #: A job: ``{"model": PATH or Model, "t_end": T, "params": {...}, ...}``
 #: (the keywords of :meth:`Model.simulate`), ``{"vehicle": PATH or
 #: Vehicle or None, "cycle": "udds", "set": {...}}`` or the same with a
-#: ``"cell"`` (PATH or Cell or None).
+#: ``"cell"`` (PATH or Cell or None); a vehicle or cell job takes the
+#: keywords of :func:`run_vehicle` / :func:`run_cell` as keys (``dt_out``,
+#: ``unit``, ``balance_soc``, ``solver``, ``step``, ``backend``,
+#: ``check_accuracy``).
 Job = Mapping[str, Any]
 
 #: A sweep spec: the keys of ``bondcell sweep SPEC.toml`` as a dict, or
@@ -33,7 +36,8 @@ _MODEL_KEYS = {
     "model", "t_end", "params", "inputs", "init", "outputs", "solver", "dt_out",
     "rtol", "atol", "step",
 }
-_DATA_KEYS = {"vehicle", "cell", "cycle", "set", "dt_out", "unit", "balance_soc"}
+_PATH_KEYS = {"solver", "step", "backend", "check_accuracy"}
+_DATA_KEYS = {"vehicle", "cell", "cycle", "set", "dt_out", "unit", "balance_soc"} | _PATH_KEYS
 
 
 def _overrides(set_: Mapping[str, Any] | Iterable[str] | None) -> list[str]:
@@ -62,7 +66,8 @@ def _normalise(i: int, job: Job) -> dict[str, Any]:
     out: dict[str, Any] = {
         "kind": "vehicle", "model": None, "text": None, "sim": None, "vehicle": None,
         "cell": None, "set": [], "cycle": "udds", "unit": None, "dt_out": 0.1,
-        "balance_soc": False,
+        "balance_soc": False, "solver": "auto", "step": None, "backend": "auto",
+        "check_accuracy": False,
     }
     if "model" in job:
         unknown = set(job) - _MODEL_KEYS
@@ -101,6 +106,15 @@ def _normalise(i: int, job: Job) -> dict[str, Any]:
     out["cycle"] = os.fspath(job.get("cycle", "udds"))
     out["unit"] = job.get("unit")
     out["dt_out"] = float(job.get("dt_out", 0.1))
+    # The path, as run_vehicle's keywords (checked by the compiled half).
+    for k in ("solver", "backend"):
+        if k in job:
+            if not isinstance(job[k], str):
+                raise UsageError(f"bondcell: job {i}: {k} = {job[k]!r}: a string")
+            out[k] = job[k]
+    if job.get("step") is not None:
+        out["step"] = float(job["step"])
+    out["check_accuracy"] = bool(job.get("check_accuracy", False))
     return out
 
 

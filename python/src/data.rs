@@ -1,17 +1,20 @@
 //! `bondcell.Vehicle` and `bondcell.Cell`: data files with `--set`
 //! overrides, checked as each override is added; `run_vehicle` and
-//! `run_cell` run them as `bondcell vehicle` and `bondcell cell` do.
+//! `run_cell` run them as `bondcell vehicle` and `bondcell cell` do,
+//! through the library's run path (`bondcell_sweep::drive_road`,
+//! `drive_cell`): the same path, the same bits, the same summary.
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
 use bondcell::commands::{cycle, vehicle};
 use bondcell::exit::Failure;
-use bondcell_cell::{run_on_cell, CellOptions};
 use bondcell_cycles::{DriveCycle, StandardCycle};
 use bondcell_spec::{CellSpec, Loaded, Parameter, Problem, SpecErrors, VehicleSpec};
-use bondcell_sweep::summary;
-use bondcell_vehicle::{run_charge_balanced, run_cycle, RunOptions, VehicleModel};
+use bondcell_sweep::summary::unstable_region;
+use bondcell_sweep::{
+    drive_cell, drive_road, road_model, Evaluation, Integrator, JobError, PathChoice,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyFloat, PyInt, PyString};
 
@@ -282,64 +285,127 @@ pub fn drive_cycle(name: &str, unit: Option<&str>) -> Result<DriveCycle, Failure
     cycle::resolve(name, unit_flag(unit)?)
 }
 
-/// Run `v` on the road over `c`, as `bondcell vehicle` does (the same
-/// calls, the same summary): the columns of its CSV and its JSON summary.
+/// The path of a run from the keywords `solver`, `step`, `backend` and
+/// `check_accuracy`, as `--solver`, `--step`, `--backend` and
+/// `--check-accuracy` make it on the command line
+/// (`src/commands/path.rs`); a bad value refused with the keyword named.
+pub fn path_choice(
+    solver: &str,
+    step: Option<f64>,
+    backend: &str,
+    check_accuracy: bool,
+) -> Result<PathChoice, String> {
+    let integrator = match (solver, step) {
+        ("rk4", Some(h)) if h.is_finite() && h > 0.0 => Integrator::Rk4 { step: Some(h) },
+        ("rk4", Some(h)) => {
+            return Err(format!(
+                "step = {h}: RK4's step is a positive number of seconds"
+            ))
+        }
+        ("auto" | "dopri5" | "stiff", Some(_)) => {
+            return Err(format!(
+                "step is RK4's; add solver=\"rk4\" (solver=\"{solver}\" chooses its own steps)"
+            ))
+        }
+        ("rk4", None) => Integrator::Rk4 { step: None },
+        ("auto", None) => Integrator::Auto,
+        ("dopri5", None) => Integrator::Dopri5,
+        ("stiff", None) => Integrator::Stiff,
+        (other, _) => {
+            return Err(format!(
+                "solver = {other:?}: one of \"auto\", \"rk4\", \"dopri5\", \"stiff\""
+            ))
+        }
+    };
+    let evaluation = match backend {
+        "auto" => Evaluation::Auto,
+        "native" => Evaluation::Native,
+        "interpreter" => Evaluation::Interpreter,
+        other => {
+            return Err(format!(
+                "backend = {other:?}: one of \"auto\", \"native\", \"interpreter\""
+            ))
+        }
+    };
+    Ok(PathChoice {
+        integrator,
+        evaluation,
+        check_accuracy,
+    })
+}
+
+/// [`path_choice`] for `run_vehicle` and `run_cell`: a bad keyword is
+/// `bondcell.UsageError`.
+fn choice_of(
+    solver: &str,
+    step: Option<f64>,
+    backend: &str,
+    check_accuracy: bool,
+) -> Result<PathChoice, Failure> {
+    path_choice(solver, step, backend, check_accuracy)
+        .map_err(|m| Failure::usage(format!("bondcell: {m}")))
+}
+
+/// A refusal of the library's run path as the command line reports it:
+/// a setting is a usage error, anything else a failed run.
+fn run_failure(command: &str, e: JobError) -> Failure {
+    match e {
+        JobError::Setting(m) => Failure::usage(format!("bondcell {command}: {m}")),
+        e => Failure::model(format!("bondcell {command}: {e}")),
+    }
+}
+
+/// Run `v` on the road over `c` on the path `choice`, as `bondcell
+/// vehicle` does (the library's [`drive_road`], the same summary with its
+/// `path`): the columns of its CSV and its JSON summary.
 pub fn vehicle_run(
     v: &VehicleSpec,
     c: &DriveCycle,
     dt_out: f64,
     balance_soc: bool,
+    choice: &PathChoice,
 ) -> Result<(Columns, String), Failure> {
-    let options = RunOptions {
-        dt_out: vehicle::positive_seconds("dt_out", dt_out)?,
-        ..RunOptions::default()
-    };
-    let failed =
-        |e: bondcell_vehicle::VehicleError| Failure::model(format!("bondcell vehicle: {e}"));
-    let (run, balance) = if balance_soc {
-        if v.battery.is_none() || v.engine.fuel.is_none() {
-            return Err(Failure::usage(
-                "bondcell vehicle: balance_soc balances a hybrid's battery against its fuel; this vehicle has no battery or no fuel model",
-            ));
-        }
-        let model = VehicleModel::new(v).map_err(failed)?;
-        let (run, b) = run_charge_balanced(&model, c, &options).map_err(failed)?;
-        (run, Some(b))
-    } else {
-        (run_cycle(v, c, &options).map_err(failed)?, None)
-    };
-    let (names, rows) = run.columns();
-    let summary = summary::with_balance(summary::vehicle_json(&run.summary), balance);
-    Ok((Columns::from_rows(names, &rows), summary.to_string()))
+    let dt_out = vehicle::positive_seconds("dt_out", dt_out)?;
+    if balance_soc && (v.battery.is_none() || v.engine.fuel.is_none()) {
+        return Err(Failure::usage(
+            "bondcell vehicle: balance_soc balances a hybrid's battery against its fuel; this vehicle has no battery or no fuel model",
+        ));
+    }
+    let failed = |e| run_failure("vehicle", e);
+    let model = road_model(v, choice).map_err(failed)?;
+    let road = drive_road(&model, c, dt_out, balance_soc, choice).map_err(failed)?;
+    let (names, rows) = road.run.columns();
+    Ok((Columns::from_rows(names, &rows), road.summary().to_string()))
 }
 
-/// Run `v` on the cell `k` over `c`, as `bondcell cell` does: the columns
-/// of its CSV and its JSON summary.
+/// Run `v` on the cell `k` over `c` on the path `choice`, as `bondcell
+/// cell` does (the library's [`drive_cell`], the cell's stability
+/// warning in the summary): the columns of its CSV and its JSON summary.
 pub fn cell_run(
     v: &VehicleSpec,
     k: &CellSpec,
     c: &DriveCycle,
     dt_out: f64,
+    choice: &PathChoice,
 ) -> Result<(Columns, String), Failure> {
-    let options = CellOptions {
-        vehicle: RunOptions {
-            dt_out: vehicle::positive_seconds("dt_out", dt_out)?,
-            ..RunOptions::default()
-        },
-    };
-    let run = run_on_cell(v, k, c, &options)
-        .map_err(|e| Failure::model(format!("bondcell cell: {e}")))?;
-    let (names, rows) = run.columns();
+    let dt_out = vehicle::positive_seconds("dt_out", dt_out)?;
+    let warning = unstable_region(k);
+    let drive = drive_cell(v, k, c, dt_out, choice).map_err(|e| run_failure("cell", e))?;
+    let (names, rows) = drive.run.columns();
     Ok((
         Columns::from_rows(names, &rows),
-        summary::cell_json(&run, k).to_string(),
+        drive.summary(k, warning).to_string(),
     ))
 }
 
 /// `bondcell vehicle`: (column names, values column-major, rows, JSON
 /// summary).
 #[pyfunction]
-#[pyo3(signature = (vehicle, cycle = "udds", dt_out = 0.1, unit = None, balance_soc = false))]
+#[pyo3(signature = (
+    vehicle, cycle = "udds", dt_out = 0.1, unit = None, balance_soc = false,
+    solver = "auto", step = None, backend = "auto", check_accuracy = false
+))]
+#[allow(clippy::too_many_arguments)]
 pub fn run_vehicle<'py>(
     py: Python<'py>,
     vehicle: &Vehicle,
@@ -347,14 +413,20 @@ pub fn run_vehicle<'py>(
     dt_out: f64,
     unit: Option<&str>,
     balance_soc: bool,
+    solver: &str,
+    step: Option<f64>,
+    backend: &str,
+    check_accuracy: bool,
 ) -> PyResult<ColumnsTuple<'py>> {
+    let choice =
+        choice_of(solver, step, backend, check_accuracy).map_err(|f| errors::failure(py, &f))?;
     let spec = Arc::clone(ready(py, &vehicle.loaded)?);
     let cycle = cycle.to_string();
     let unit = unit.map(str::to_string);
     let (columns, summary) = py
         .detach(move || {
             let c = drive_cycle(&cycle, unit.as_deref())?;
-            vehicle_run(&spec.spec, &c, dt_out, balance_soc)
+            vehicle_run(&spec.spec, &c, dt_out, balance_soc, &choice)
         })
         .map_err(|f| errors::failure(py, &f))?;
     Ok(to_tuple(py, columns, summary))
@@ -363,7 +435,11 @@ pub fn run_vehicle<'py>(
 /// `bondcell cell`: (column names, values column-major, rows, JSON
 /// summary).
 #[pyfunction]
-#[pyo3(signature = (vehicle, cell, cycle = "udds", dt_out = 0.1, unit = None))]
+#[pyo3(signature = (
+    vehicle, cell, cycle = "udds", dt_out = 0.1, unit = None,
+    solver = "auto", step = None, backend = "auto", check_accuracy = false
+))]
+#[allow(clippy::too_many_arguments)]
 pub fn run_cell<'py>(
     py: Python<'py>,
     vehicle: &Vehicle,
@@ -371,7 +447,13 @@ pub fn run_cell<'py>(
     cycle: &str,
     dt_out: f64,
     unit: Option<&str>,
+    solver: &str,
+    step: Option<f64>,
+    backend: &str,
+    check_accuracy: bool,
 ) -> PyResult<ColumnsTuple<'py>> {
+    let choice =
+        choice_of(solver, step, backend, check_accuracy).map_err(|f| errors::failure(py, &f))?;
     let v = Arc::clone(ready(py, &vehicle.loaded)?);
     let k = Arc::clone(ready(py, &cell.loaded)?);
     let cycle = cycle.to_string();
@@ -379,15 +461,17 @@ pub fn run_cell<'py>(
     let (columns, summary) = py
         .detach(move || {
             let c = drive_cycle(&cycle, unit.as_deref())?;
-            cell_run(&v.spec, &k.spec, &c, dt_out)
+            cell_run(&v.spec, &k.spec, &c, dt_out, &choice)
         })
         .map_err(|f| errors::failure(py, &f))?;
     Ok(to_tuple(py, columns, summary))
 }
 
-/// The Rust side of `run_vehicle` alone, timed `n` times: the seconds of
-/// each run inside Rust (cycle, run, columns, summary), for the benchmark
-/// of the Python overhead (`python/tests/test_bench.py`).
+/// The Rust side of `run_vehicle` alone (default path, `dt_out` 0.1 s),
+/// timed `n` times: the seconds of each run inside Rust (cycle, model,
+/// run, columns, summary: all that `run_vehicle` does with the GIL
+/// released), for the benchmark of the Python overhead
+/// (`python/tests/test_bench.py`).
 #[pyfunction]
 #[pyo3(signature = (vehicle, cycle = "udds", n = 1))]
 pub fn _time_vehicle_run(
@@ -403,7 +487,7 @@ pub fn _time_vehicle_run(
             .map(|_| {
                 let start = std::time::Instant::now();
                 let c = drive_cycle(&cycle, None)?;
-                vehicle_run(&spec.spec, &c, 0.1, false)?;
+                vehicle_run(&spec.spec, &c, 0.1, false, &PathChoice::default())?;
                 Ok(start.elapsed().as_secs_f64())
             })
             .collect::<Result<Vec<f64>, Failure>>()

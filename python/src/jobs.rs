@@ -11,7 +11,7 @@ use bondcell_cycles::SpeedUnit;
 use bondcell_sweep::table::{Cell as TableCell, Table};
 use bondcell_sweep::{
     assemble, expand, result_row, run_many as run_jobs, run_sweep, CellJob, CycleRef, Job,
-    JobError, ModelSource, Row, Run, SweepOptions, SweepSpec, VehicleJob,
+    JobError, ModelSource, PathChoice, Row, Run, SweepOptions, SweepSpec, VehicleJob,
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString};
@@ -45,6 +45,16 @@ pub struct JobArgs {
     dt_out: f64,
     /// Balance a hybrid's start charge.
     balance_soc: bool,
+    /// A vehicle or cell job's integrator: `auto`, `rk4`, `dopri5`,
+    /// `stiff` (`--solver`).
+    solver: String,
+    /// RK4's step (s), with `solver = "rk4"` only (`--step`).
+    step: Option<f64>,
+    /// `auto`, `native` or `interpreter` (`--backend`).
+    backend: String,
+    /// Run again refined and report the estimated error
+    /// (`--check-accuracy`).
+    check_accuracy: bool,
 }
 
 /// A cycle file's unit, as `--unit` takes it.
@@ -61,6 +71,17 @@ fn speed_unit(unit: Option<&str>) -> Result<Option<SpeedUnit>, JobError> {
 }
 
 impl JobArgs {
+    /// A vehicle or cell job's path, as `run_vehicle` takes its keywords.
+    fn path(&self) -> Result<PathChoice, JobError> {
+        crate::data::path_choice(
+            &self.solver,
+            self.step,
+            &self.backend,
+            self.check_accuracy,
+        )
+        .map_err(JobError::Setting)
+    }
+
     /// The job of the job API.
     fn job(&self) -> Result<Job, JobError> {
         let cycle = CycleRef {
@@ -93,6 +114,7 @@ impl JobArgs {
             }
             "vehicle" => {
                 let mut job = VehicleJob::new(self.vehicle.clone(), cycle);
+                job.path = self.path()?;
                 job.set = self.set.clone();
                 job.dt_out = self.dt_out;
                 job.balance_soc = self.balance_soc;
@@ -100,6 +122,7 @@ impl JobArgs {
             }
             "cell" => {
                 let mut job = CellJob::new(self.vehicle.clone(), self.cell.clone(), cycle);
+                job.path = self.path()?;
                 job.set = self.set.clone();
                 job.dt_out = self.dt_out;
                 Ok(Job::Cell(job))

@@ -51,6 +51,58 @@ def test_run_cell_equals_the_cli(cli: Path, tmp_path: Path) -> None:
         r.summary["max_speed_error_kmh"], rel=1e-9)
 
 
+def test_the_default_path_is_the_clis_fast_path(cli: Path, tmp_path: Path) -> None:
+    out = tmp_path / "v.csv"
+    summary = cli_json(run_cli(cli, "vehicle", "--cycle", "udds", "--out", str(out), "--json"))
+    r = bondcell.run_vehicle(None, "udds")
+    assert_same_bits(r, out)
+    assert r.summary == summary
+    # RK4 at the control samples, as the library resolves it.
+    assert r.summary["path"]["solver"] == "rk4" and "why" in r.summary["path"]
+
+
+def test_run_vehicle_with_solver_and_backend_equals_the_cli(cli: Path, tmp_path: Path) -> None:
+    out = tmp_path / "v.csv"
+    summary = cli_json(run_cli(cli, "vehicle", "--cycle", "eudc", "--solver", "dopri5",
+                               "--backend", "interpreter", "--out", str(out), "--json"))
+    r = bondcell.run_vehicle(None, "eudc", solver="dopri5", backend="interpreter")
+    assert_same_bits(r, out)
+    assert r.summary == summary
+    assert r.summary["path"]["solver"] == "dopri5"
+    assert r.summary["path"]["backend"] == "interpreter"
+    # RK4 with its own step, measured against half the step.
+    summary = cli_json(run_cli(cli, "vehicle", "--cycle", "eudc", "--solver", "rk4",
+                               "--step", "0.005", "--check-accuracy", "--out", str(out), "--json"))
+    r = bondcell.run_vehicle(None, "eudc", solver="rk4", step=0.005, check_accuracy=True)
+    assert_same_bits(r, out)
+    assert r.summary == summary
+    assert r.summary["path"]["step_s"] == 0.005
+    assert r.summary["path"]["estimated_error"]["max_speed_kmh"] >= 0.0
+
+
+def test_run_cell_with_solver_and_backend_equals_the_cli(cli: Path, tmp_path: Path) -> None:
+    summary = cli_json(run_cli(cli, "cell", "--cycle", "eudc", "--solver", "dopri5",
+                               "--backend", "interpreter", "--out", str(tmp_path), "--json"))
+    r = bondcell.run_cell(None, None, "eudc", solver="dopri5", backend="interpreter")
+    assert_same_bits(r, tmp_path / "cell_eudc.csv")
+    assert r.summary == summary
+    assert r.summary["path"]["cell"]["solver"] == "dopri5"
+    assert r.summary["path"]["road"]["backend"] == "interpreter"
+
+
+def test_bad_path_keywords_name_the_keyword() -> None:
+    with pytest.raises(bondcell.UsageError, match="solver"):
+        bondcell.run_vehicle(None, "udds", solver="euler")  # type: ignore[arg-type]
+    with pytest.raises(bondcell.UsageError, match="backend"):
+        bondcell.run_cell(None, None, "udds", backend="gpu")  # type: ignore[arg-type]
+    with pytest.raises(bondcell.UsageError, match="step is RK4's"):
+        bondcell.run_vehicle(None, "udds", step=0.01)
+    with pytest.raises(bondcell.UsageError, match="step"):
+        bondcell.run_vehicle(None, "udds", solver="rk4", step=-1.0)
+    with pytest.raises(bondcell.UsageError, match="step"):
+        bondcell.run_vehicle(None, "udds", solver="rk4", step=math.nan)
+
+
 def test_wrong_key_path_names_the_key_and_the_override() -> None:
     with pytest.raises(bondcell.SpecError) as e:
         bondcell.Vehicle().set("road_load.q", "24 lbf")

@@ -67,6 +67,26 @@ def test_a_failed_job_is_its_error_in_its_place() -> None:
         bondcell.run_many([{"model": DC, "t_end": 1.0, "tend": 2}])
 
 
+def test_vehicle_and_cell_jobs_take_the_path_keywords() -> None:
+    path = {"solver": "dopri5", "backend": "interpreter"}
+    jobs: list[dict[str, Any]] = [
+        {"vehicle": None, "cycle": "eudc", **path},
+        {"vehicle": None, "cell": None, "cycle": "eudc", **path},
+        {"vehicle": None, "cycle": "eudc", "solver": "rk4", "step": 0.005, "check_accuracy": True},
+        {"vehicle": None, "cycle": "eudc", "solver": "euler"},
+        {"vehicle": None, "cell": None, "cycle": "eudc", "backend": "gpu"},
+        {"vehicle": None, "cycle": "eudc", "step": 0.01},
+    ]
+    out = bondcell.run_many(jobs, threads=2, return_exceptions=True)
+    assert out[0] == bondcell.run_vehicle(None, "eudc", **path).summary
+    assert out[1] == bondcell.run_cell(None, None, "eudc", **path).summary
+    assert out[2] == bondcell.run_vehicle(None, "eudc", solver="rk4", step=0.005,
+                                          check_accuracy=True).summary
+    assert out[0]["path"]["solver"] == "dopri5"
+    for i, word in ((3, "solver"), (4, "backend"), (5, "step")):
+        assert isinstance(out[i], bondcell.UsageError) and word in str(out[i]), out[i]
+
+
 def test_a_model_job_with_a_syntax_error_has_its_place(tmp_path: Path) -> None:
     bad = tmp_path / "bad.bg"
     bad.write_text("Se F = 1\nI m = 2 *\n")

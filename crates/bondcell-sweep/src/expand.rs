@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use crate::spec::{Base, Lhs, ParamValue, SweepSpec};
-use crate::{CellJob, CycleRef, Job, ModelJob, ModelSource, VehicleJob};
+use crate::{CellJob, CycleRef, Integrator, Job, ModelJob, ModelSource, PathChoice, VehicleJob};
 
 /// One run of a sweep.
 #[derive(Clone, Debug, PartialEq)]
@@ -114,17 +114,20 @@ fn job_of(spec: &SweepSpec, params: &[(String, ParamValue)], cycle: Option<&str>
             file,
             dt_out,
             balance_soc,
+            path,
         } => {
             let mut v = VehicleJob::new(Some(PathBuf::from(file)), cycle());
             v.set = overrides();
             v.dt_out = *dt_out;
             v.balance_soc = *balance_soc;
+            v.path = *path;
             Job::Vehicle(v)
         }
         Base::Cell {
             vehicle,
             cell,
             dt_out,
+            path,
         } => {
             let mut c = CellJob::new(
                 vehicle.as_ref().map(PathBuf::from),
@@ -133,6 +136,7 @@ fn job_of(spec: &SweepSpec, params: &[(String, ParamValue)], cycle: Option<&str>
             );
             c.set = overrides();
             c.dt_out = *dt_out;
+            c.path = *path;
             Job::Cell(c)
         }
     }
@@ -169,24 +173,45 @@ fn describe(job: &Job) -> String {
             )
         }
         Job::Vehicle(v) => format!(
-            "vehicle\n{:?}\nset={:?}\ncycle={}:{:?}\ndt_out={:x}\nbalance_soc={}",
+            "vehicle\n{:?}\nset={:?}\ncycle={}:{:?}\ndt_out={:x}\nbalance_soc={}{}",
             v.vehicle,
             v.set,
             v.cycle.name,
             v.cycle.unit,
             v.dt_out.to_bits(),
-            v.balance_soc
+            v.balance_soc,
+            describe_path(&v.path)
         ),
         Job::Cell(c) => format!(
-            "cell\n{:?}\n{:?}\nset={:?}\ncycle={}:{:?}\ndt_out={:x}",
+            "cell\n{:?}\n{:?}\nset={:?}\ncycle={}:{:?}\ndt_out={:x}{}",
             c.vehicle,
             c.cell,
             c.set,
             c.cycle.name,
             c.cycle.unit,
-            c.dt_out.to_bits()
+            c.dt_out.to_bits(),
+            describe_path(&c.path)
         ),
     }
+}
+
+/// A run path as text for [`describe`]: nothing for the default, so that
+/// the ids of the tables written before jobs had a path stay the same.
+fn describe_path(p: &PathChoice) -> String {
+    if *p == PathChoice::default() {
+        return String::new();
+    }
+    let integrator = match p.integrator {
+        Integrator::Rk4 { step } => format!(
+            "rk4:{}",
+            step.map_or("-".to_string(), |h| format!("{:x}", h.to_bits()))
+        ),
+        other => format!("{other:?}"),
+    };
+    format!(
+        "\npath={integrator}:{:?}:{}",
+        p.evaluation, p.check_accuracy
+    )
 }
 
 /// The run id of a job: FNV-1a (64 bits) of its description, in hex. A

@@ -30,7 +30,10 @@
 //! `dt_out`, `outputs`, `inputs` and `init` as `bondcell simulate` takes
 //! them; its parameters are numbers in SI. A vehicle sweep may give
 //! `dt_out` and `balance_soc`; a cell sweep names `cell` (and `vehicle`,
-//! the paper's HEV otherwise).
+//! the paper's HEV otherwise). Both may give the run path as `bondcell
+//! vehicle` takes it: `solver` (`auto`, `rk4`, `dopri5`, `stiff`), `step`
+//! (with `rk4`), `backend` (`auto`, `native`, `interpreter`) and
+//! `check_accuracy`.
 
 use bondcell_spec::{Document, Node, Problem, SpecError, SpecErrors, Value};
 
@@ -90,6 +93,9 @@ pub enum Base {
         dt_out: f64,
         /// Balance a hybrid's start charge (`--balance-soc`).
         balance_soc: bool,
+        /// Solver and backend (`--solver`, `--step`, `--backend`,
+        /// `--check-accuracy`).
+        path: crate::PathChoice,
     },
     /// A powertrain on the test cell.
     Cell {
@@ -99,6 +105,8 @@ pub enum Base {
         cell: String,
         /// Record interval (s).
         dt_out: f64,
+        /// Solver and backend of the road and the cell run.
+        path: crate::PathChoice,
     },
 }
 
@@ -134,7 +142,7 @@ pub struct SweepSpec {
     pub keep: Option<Vec<String>>,
 }
 
-const KEYS: [&str; 20] = [
+const KEYS: [&str; 22] = [
     "model",
     "vehicle",
     "cell",
@@ -143,6 +151,8 @@ const KEYS: [&str; 20] = [
     "rtol",
     "atol",
     "step",
+    "backend",
+    "check_accuracy",
     "dt_out",
     "outputs",
     "inputs",
@@ -465,12 +475,11 @@ fn read_base(r: &mut Reader, root: &Node) -> Option<Base> {
     let why = "it is a model's (a vehicle or cell run lasts its cycle)";
     only(
         r,
-        &[
-            "t_end", "solver", "rtol", "atol", "step", "outputs", "inputs", "init",
-        ],
+        &["t_end", "rtol", "atol", "outputs", "inputs", "init"],
         why,
     );
     let dt_out = positive(r, "dt_out").unwrap_or(crate::DEFAULT_DT_OUT);
+    let path = read_path(r, root)?;
     if get("cell").is_some() {
         only(
             r,
@@ -481,6 +490,7 @@ fn read_base(r: &mut Reader, root: &Node) -> Option<Base> {
             vehicle: string(r, "vehicle"),
             cell: string(r, "cell")?,
             dt_out,
+            path,
         });
     }
     if get("vehicle").is_some() {
@@ -496,11 +506,68 @@ fn read_base(r: &mut Reader, root: &Node) -> Option<Base> {
             file: string(r, "vehicle")?,
             dt_out,
             balance_soc,
+            path,
         });
     }
     let p = Problem::Missing("the base run: `model`, `vehicle` or `cell` (a file)".into());
     r.refuse(root, "", p);
     None
+}
+
+/// A vehicle or cell sweep's `solver`, `step`, `backend` and
+/// `check_accuracy`, as `bondcell vehicle` takes `--solver`, `--step`,
+/// `--backend` and `--check-accuracy` (`None` when one is refused).
+fn read_path(r: &mut Reader, root: &Node) -> Option<crate::PathChoice> {
+    use crate::{Evaluation, Integrator};
+    let get = |k: &str| root.get(k);
+    let mut ok = true;
+    let mut choice = |r: &mut Reader, key: &str, allowed: &[&str]| -> Option<String> {
+        let n = get(key)?;
+        let s = r.string(n, key)?;
+        if allowed.contains(&s.as_str()) {
+            Some(s)
+        } else {
+            let p = Problem::NotAChoice {
+                given: s,
+                allowed: allowed.join(", "),
+            };
+            r.refuse(n, key, p);
+            ok = false;
+            None
+        }
+    };
+    let solver = choice(r, "solver", &["auto", "rk4", "dopri5", "stiff"]);
+    let backend = choice(r, "backend", &["auto", "native", "interpreter"]);
+    let step = get("step").and_then(|n| r.positive(n, "step"));
+    let integrator = match (solver.as_deref(), step) {
+        (Some("rk4"), step) => Integrator::Rk4 { step },
+        (_, Some(_)) => {
+            let p = Problem::Conflict("is RK4's: add solver = \"rk4\"".into());
+            r.refuse(get("step")?, "step", p);
+            return None;
+        }
+        (Some("dopri5"), None) => Integrator::Dopri5,
+        (Some("stiff"), None) => Integrator::Stiff,
+        _ => Integrator::Auto,
+    };
+    let evaluation = match backend.as_deref() {
+        Some("native") => Evaluation::Native,
+        Some("interpreter") => Evaluation::Interpreter,
+        _ => Evaluation::Auto,
+    };
+    let check_accuracy = match get("check_accuracy").map(|n| &n.value) {
+        None => false,
+        Some(Value::Bool(b)) => *b,
+        Some(_) => {
+            r.wrong(get("check_accuracy")?, "check_accuracy", "a boolean");
+            return None;
+        }
+    };
+    ok.then_some(crate::PathChoice {
+        integrator,
+        evaluation,
+        check_accuracy,
+    })
 }
 
 /// `cycle = "udds"` or `cycles = [...]`: udds when neither.
