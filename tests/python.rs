@@ -4,7 +4,10 @@
 //! pytest suite (which compares runs with this binary's CSV and JSON and
 //! checks the type stubs with mypy's stubtest). `cargo test --workspace`
 //! runs it, so the README's test command covers Python too.
-//! `BONDCELL_SKIP_PYTHON=1` skips it with a warning.
+//! `BONDCELL_SKIP_PYTHON=1` skips it with a warning; `BONDCELL_HEAVY=1`
+//! adds the benchmarks (`python/tests/test_bench.py`: the Python
+//! overhead, `run_many` against a loop, the 1,000-run cell sweep on Dask
+//! with a killed worker) and prints their figures.
 
 use std::path::Path;
 use std::process::Command;
@@ -80,16 +83,15 @@ fn python_package_installs_and_passes_its_tests() {
             .current_dir(root),
         "pip install ./python",
     );
+    let mut pytest = vec!["-m", "pytest", "-q", "-p", "no:cacheprovider"];
+    if std::env::var_os("BONDCELL_HEAVY").is_some_and(|v| v == "1") {
+        // Everything, the benchmarks included, their figures printed.
+        pytest.extend(["-m", "heavy or not heavy", "-s"]);
+    }
+    pytest.push("python/tests");
     run(
         clean(&mut Command::new(&env.python), &env.venv)
-            .args([
-                "-m",
-                "pytest",
-                "-q",
-                "-p",
-                "no:cacheprovider",
-                "python/tests",
-            ])
+            .args(&pytest)
             .env("BONDCELL_BIN", env!("CARGO_BIN_EXE_bondcell"))
             .current_dir(root),
         "pytest python/tests",

@@ -1,5 +1,6 @@
 """Benchmarks, as ratios measured in one run (medians and spread printed):
-behind the `heavy` marker, run with `pytest -m heavy -s python/tests`.
+behind the `heavy` marker, run with `pytest -m heavy -s python/tests` (or
+`BONDCELL_HEAVY=1 cargo test --test python -- --nocapture`).
 
 - the Python overhead of a UDDS vehicle run: at most 5 % of the run
   inside Rust;
@@ -55,17 +56,31 @@ def test_run_many_against_a_serial_loop() -> None:
     cars = [bondcell.Vehicle().set("vehicle.test_mass", f"{1200 + 20 * i} kg") for i in range(8)]
     bondcell.run_many(jobs[:2])
     serial, parallel = [], []
-    for _ in range(3):
-        start = time.perf_counter()
-        loop = [bondcell.run_vehicle(c, "udds").summary for c in cars]
-        serial.append(time.perf_counter() - start)
-        start = time.perf_counter()
-        many = bondcell.run_many(jobs)
-        parallel.append(time.perf_counter() - start)
-        assert many == loop
+    for k in range(5):
+        # Interleaved, each first in turn, so that load on the machine
+        # and a warm cache hit both alike.
+        def loop() -> list[Any]:
+            start = time.perf_counter()
+            out = [bondcell.run_vehicle(c, "udds").summary for c in cars]
+            serial.append(time.perf_counter() - start)
+            return out
+
+        def many() -> list[Any]:
+            start = time.perf_counter()
+            out = bondcell.run_many(jobs)
+            parallel.append(time.perf_counter() - start)
+            return out
+
+        if k % 2 == 0:
+            a, b = loop(), many()
+        else:
+            b, a = many(), loop()
+        assert a == b
     ratio = statistics.median(serial) / statistics.median(parallel)
+    ratios = sorted(s / p for s, p in zip(serial, parallel))
     print(f"\n8 UDDS runs on {os.cpu_count()} cores: serial loop {spread(serial)}; "
-          f"run_many {spread(parallel)}; throughput {ratio:.2f}x")
+          f"run_many {spread(parallel)}; throughput {ratio:.2f}x (median of medians; "
+          f"per repeat {', '.join(f'{r:.2f}' for r in ratios)})")
     assert ratio >= 1.6
 
 

@@ -111,6 +111,21 @@ def test_sweep_equals_the_cli_table(cli: Path, tmp_path: Path) -> None:
     assert ours["final.J.p"].tolist() == theirs["final.J.p"].tolist()
 
 
+def test_a_vehicle_sweep_takes_the_path_keys() -> None:
+    spec = {"vehicle": "vehicles/paper_hev.toml", "cycle": "eudc", "solver": "dopri5",
+            "backend": "interpreter", "keep": ["fuel.l_per_100km", "path.solver", "path.backend"],
+            "grid": {"vehicle.test_mass": ["1300 kg", "1400 kg"]}}
+    table = bondcell.sweep(spec)
+    assert table["error"].isna().all() and len(table) == 2
+    assert set(table["path.solver"]) == {"dopri5"} and set(table["path.backend"]) == {"interpreter"}
+    for mass, fuel in zip(["1300 kg", "1400 kg"], table["fuel.l_per_100km"]):
+        car = bondcell.Vehicle.load("vehicles/paper_hev.toml").set("vehicle.test_mass", mass)
+        alone = bondcell.run_vehicle(car, "eudc", solver="dopri5", backend="interpreter")
+        assert fuel == alone.summary["fuel"]["l_per_100km"]
+    with pytest.raises(bondcell.SpecError, match="step"):
+        bondcell.sweep({"vehicle": "vehicles/paper_hev.toml", "step": 0.01})
+
+
 class Recording(Executor):
     """A thread pool that records how many runs each task holds."""
 

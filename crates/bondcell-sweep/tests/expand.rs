@@ -82,6 +82,41 @@ fn a_spec_without_variations_is_one_run_per_cycle_and_ids_are_stable() {
     assert_eq!(expand(&v)[0].cycle.as_deref(), Some("udds"));
 }
 
+/// A vehicle or cell sweep's `solver`, `step`, `backend` and
+/// `check_accuracy` are its jobs' path; the default path leaves the run
+/// ids as they were before jobs had one (tables stay resumable).
+#[test]
+fn vehicle_and_cell_sweeps_carry_the_run_path() {
+    use bondcell_sweep::{Evaluation, Integrator, PathChoice};
+    let path_of = |text: &str| match &expand(&spec(text))[0].job {
+        Job::Vehicle(v) => v.path,
+        Job::Cell(c) => c.path,
+        Job::Model(_) => panic!("a model job"),
+    };
+    assert_eq!(
+        path_of("vehicle = \"v.toml\"\nsolver = \"rk4\"\nstep = 0.005\ncheck_accuracy = true\n"),
+        PathChoice {
+            integrator: Integrator::Rk4 { step: Some(0.005) },
+            evaluation: Evaluation::Auto,
+            check_accuracy: true,
+        }
+    );
+    assert_eq!(
+        path_of("cell = \"c.toml\"\nsolver = \"dopri5\"\nbackend = \"interpreter\"\n"),
+        PathChoice {
+            integrator: Integrator::Dopri5,
+            evaluation: Evaluation::Interpreter,
+            check_accuracy: false,
+        }
+    );
+    let id = |text: &str| expand(&spec(text))[0].id.clone();
+    let plain = id("vehicle = \"v.toml\"\n");
+    assert_eq!(id("vehicle = \"v.toml\"\nsolver = \"auto\"\nbackend = \"auto\"\n"), plain);
+    assert_ne!(id("vehicle = \"v.toml\"\nsolver = \"dopri5\"\n"), plain);
+    // The id of the default path, as tables written before paths hold it.
+    assert_eq!(plain, "17bcbbc5a70d18d4");
+}
+
 /// Each range cut into n strata holds exactly one sample in each, for
 /// every range, and the same seed gives the same samples.
 #[test]
@@ -195,6 +230,23 @@ fn bad_specs_are_refused_at_their_line_and_column_with_the_reason() {
         (
             "model = \"m.bg\"\nt_end = 1\nsolver = \"euler\"\n",
             "`euler` is not one of auto, rk4, dopri5, stiff",
+        ),
+        // A run path that does not exist, or a step without RK4.
+        (
+            "vehicle = \"v.toml\"\nsolver = \"euler\"\n",
+            "`euler` is not one of auto, rk4, dopri5, stiff",
+        ),
+        (
+            "cell = \"c.toml\"\nbackend = \"gpu\"\n",
+            "`gpu` is not one of auto, native, interpreter",
+        ),
+        (
+            "vehicle = \"v.toml\"\nstep = 0.01\n",
+            "sweep.toml:2:8: `step`: is RK4's",
+        ),
+        (
+            "vehicle = \"v.toml\"\nsolver = \"rk4\"\nstep = -1\n",
+            "`step`",
         ),
         // A parameter named as a column of the table.
         (
