@@ -4,7 +4,7 @@ with overrides; run_vehicle and run_cell."""
 from __future__ import annotations
 
 import os
-from typing import Any, Literal
+from typing import Any, Literal, Union
 
 from . import _bondcell
 from ._result import Result
@@ -161,11 +161,11 @@ def _cell(path: str | None, overrides: list[str]) -> Cell:
 #: The integrators of ``solver=``: RK4 at the control samples (or the
 #: period divided while the model's fastest mode needs it) unless the
 #: model is stiff (then Dormand-Prince at 1e-9) for ``"auto"``.
-Solver = Literal["auto", "rk4", "dopri5", "stiff"]
+_Solver = Union[Literal["auto"], Literal["rk4"], Literal["dopri5"], Literal["stiff"]]
 
 #: How the equations are evaluated: native code when the C compiler runs
 #: (``"auto"``, ``"native"``; the same bits), or the tape interpreter.
-Backend = Literal["auto", "native", "interpreter"]
+_Backend = Union[Literal["auto"], Literal["native"], Literal["interpreter"]]
 
 
 def run_vehicle(
@@ -175,9 +175,9 @@ def run_vehicle(
     dt_out: float = 0.1,
     unit: str | None = None,
     balance_soc: bool = False,
-    solver: Solver = "auto",
+    solver: _Solver = "auto",
     step: float | None = None,
-    backend: Backend = "auto",
+    backend: _Backend = "auto",
     check_accuracy: bool = False,
 ) -> Result:
     """Drive ``vehicle`` (the paper's HEV by default) on the road over
@@ -213,9 +213,9 @@ def run_cell(
     *,
     dt_out: float = 0.1,
     unit: str | None = None,
-    solver: Solver = "auto",
+    solver: _Solver = "auto",
     step: float | None = None,
-    backend: Backend = "auto",
+    backend: _Backend = "auto",
     check_accuracy: bool = False,
 ) -> Result:
     """Drive ``vehicle``'s powertrain on the test cell ``cell`` (the paper's

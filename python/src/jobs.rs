@@ -73,13 +73,8 @@ fn speed_unit(unit: Option<&str>) -> Result<Option<SpeedUnit>, JobError> {
 impl JobArgs {
     /// A vehicle or cell job's path, as `run_vehicle` takes its keywords.
     fn path(&self) -> Result<PathChoice, JobError> {
-        crate::data::path_choice(
-            &self.solver,
-            self.step,
-            &self.backend,
-            self.check_accuracy,
-        )
-        .map_err(JobError::Setting)
+        crate::data::path_choice(&self.solver, self.step, &self.backend, self.check_accuracy)
+            .map_err(JobError::Setting)
     }
 
     /// The job of the job API.

@@ -1,7 +1,8 @@
 //! `bondcell._bondcell`: the compiled half of the Python package
 //! `bondcell`. Every run goes through the library the command line uses
-//! (`bondcell::commands::*`), so a run from Python equals the CLI's to the
-//! bit; the GIL is released while it runs. Errors come back as the Python
+//! (`bondcell::commands::*`, and `bondcell_sweep`'s run path and jobs for
+//! vehicle, cell and sweep runs), so a run from Python equals the CLI's to
+//! the bit; the GIL is released while it runs. Errors come back as the Python
 //! exceptions of `bondcell._errors`, never as a crash.
 
 use pyo3::prelude::*;

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import os
 import statistics
+import subprocess
+import sys
 import threading
 import time
 from typing import Any
@@ -35,27 +37,51 @@ def test_python_overhead_of_a_udds_vehicle_run() -> None:
     car = bondcell.Vehicle()
     bondcell.run_vehicle(car, "udds")  # warm: cycle tables, native code
     rust, python = [], []
-    for _ in range(15):
-        # Interleaved, so that load on the machine hits both alike.
+    for _ in range(100):
+        # Interleaved, so that load on the machine hits both alike (a
+        # run is about 20 ms: many pairs).
         rust.extend(bondcell._bondcell._time_vehicle_run(car._inner, "udds", 1))
         start = time.perf_counter()
         r = bondcell.run_vehicle(car, "udds")
         python.append(time.perf_counter() - start)
         assert len(r) > 13000
     overhead = statistics.median(python) / statistics.median(rust) - 1.0
+    pairs = sorted(p - r for p, r in zip(python, rust))
     print(f"\nUDDS vehicle run: Rust {spread(rust)}; from Python {spread(python)}; "
-          f"overhead {100 * overhead:.2f} %")
+          f"overhead {100 * overhead:.2f} % (ratio of medians; per pair median "
+          f"{1e3 * statistics.median(pairs):+.3f} ms, quartiles {1e3 * pairs[len(pairs) // 4]:+.3f}, "
+          f"{1e3 * pairs[3 * len(pairs) // 4]:+.3f} ms)")
     assert overhead <= 0.05
+
+
+#: A CPU-bound loop for a process of its own: what two cores give two
+#: independent processes, beside run_many's ratio (other builds on a
+#: shared machine take cores too).
+SPIN = "x = 0\nfor i in range(4_000_000):\n    x += i * i\n"
+
+
+def machine_parallelism() -> float:
+    """Two spins one after the other against the same two at once."""
+    cmd = [sys.executable, "-c", SPIN]
+    start = time.perf_counter()
+    subprocess.run(cmd, check=True)
+    subprocess.run(cmd, check=True)
+    one_by_one = time.perf_counter() - start
+    start = time.perf_counter()
+    procs = [subprocess.Popen(cmd) for _ in range(2)]
+    for p in procs:
+        assert p.wait() == 0
+    return one_by_one / (time.perf_counter() - start)
 
 
 def test_run_many_against_a_serial_loop() -> None:
     jobs: list[dict[str, Any]] = [
         {"vehicle": None, "cycle": "udds", "set": {"vehicle.test_mass": f"{1200 + 20 * i} kg"}}
-        for i in range(8)
+        for i in range(16)
     ]
-    cars = [bondcell.Vehicle().set("vehicle.test_mass", f"{1200 + 20 * i} kg") for i in range(8)]
-    bondcell.run_many(jobs[:2])
-    serial, parallel = [], []
+    cars = [bondcell.Vehicle().set("vehicle.test_mass", f"{1200 + 20 * i} kg") for i in range(16)]
+    bondcell.run_many(jobs)  # warm: each mass's native code compiled and cached
+    serial, parallel, control = [], [], []
     for k in range(5):
         # Interleaved, each first in turn, so that load on the machine
         # and a warm cache hit both alike.
@@ -76,11 +102,14 @@ def test_run_many_against_a_serial_loop() -> None:
         else:
             b, a = many(), loop()
         assert a == b
+        control.append(machine_parallelism())
     ratio = statistics.median(serial) / statistics.median(parallel)
     ratios = sorted(s / p for s, p in zip(serial, parallel))
-    print(f"\n8 UDDS runs on {os.cpu_count()} cores: serial loop {spread(serial)}; "
+    print(f"\n{len(jobs)} UDDS runs on {os.cpu_count()} cores: serial loop {spread(serial)}; "
           f"run_many {spread(parallel)}; throughput {ratio:.2f}x (median of medians; "
-          f"per repeat {', '.join(f'{r:.2f}' for r in ratios)})")
+          f"per repeat {', '.join(f'{r:.2f}' for r in ratios)}); two independent CPU-bound "
+          f"processes at once: {statistics.median(control):.2f}x (per repeat "
+          f"{', '.join(f'{r:.2f}' for r in sorted(control))}); load average {os.getloadavg()[0]:.2f}")
     assert ratio >= 1.6
 
 

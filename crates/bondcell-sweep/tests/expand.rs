@@ -111,7 +111,10 @@ fn vehicle_and_cell_sweeps_carry_the_run_path() {
     );
     let id = |text: &str| expand(&spec(text))[0].id.clone();
     let plain = id("vehicle = \"v.toml\"\n");
-    assert_eq!(id("vehicle = \"v.toml\"\nsolver = \"auto\"\nbackend = \"auto\"\n"), plain);
+    assert_eq!(
+        id("vehicle = \"v.toml\"\nsolver = \"auto\"\nbackend = \"auto\"\n"),
+        plain
+    );
     assert_ne!(id("vehicle = \"v.toml\"\nsolver = \"dopri5\"\n"), plain);
     // The id of the default path, as tables written before paths hold it.
     assert_eq!(plain, "17bcbbc5a70d18d4");
