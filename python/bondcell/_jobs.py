@@ -255,8 +255,9 @@ def sweep(
 
     ``spec`` is a dict with the keys of a sweep TOML file (``{"model":
     PATH, "t_end": T, "grid": {PARAM: [values, ...]}}``, or a ``vehicle``
-    / ``cell`` base with ``cycles``, ``list``, ``lhs``, ``keep``), or the
-    path of such a file.
+    / ``cell`` base with ``cycles``, ``list``, ``lhs``, ``keep``, and the
+    run path as :func:`run_vehicle` takes it: ``solver``, ``step``,
+    ``backend``, ``check_accuracy``), or the path of such a file.
 
     Without ``executor`` the runs go on ``threads`` threads here; ``csv``
     and ``parquet`` are written, and runs already in ``csv`` skipped. With
