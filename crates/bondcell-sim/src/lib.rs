@@ -61,4 +61,4 @@ pub use plant::{Backend, CompiledPlant, Evaluator, Overrides, Plant, PlantBuilde
 pub use simulation::{Controller, Simulation, StepStatus, EVENT_TOLERANCE};
 pub use solver::{choose_method, Method, Stats};
 pub use tape::Tape;
-pub use trace::{write_atomically, Trace};
+pub use trace::{clean_time, write_atomically, Trace};
