@@ -163,9 +163,10 @@ def _cell(path: str | None, overrides: list[str]) -> Cell:
 #: model is stiff (then Dormand-Prince at 1e-9) for ``"auto"``.
 _Solver = Union[Literal["auto"], Literal["rk4"], Literal["dopri5"], Literal["stiff"]]
 
-#: How the equations are evaluated: native code when the C compiler runs
-#: (``"auto"``, ``"native"``; the same bits), or the tape interpreter.
-_Backend = Union[Literal["auto"], Literal["native"], Literal["interpreter"]]
+#: How the equations are evaluated: native C when the C compiler runs, else
+#: the JIT (``"auto"``, ``"native"``), the Cranelift JIT alone (``"jit"``),
+#: or the tape interpreter; all give the same bits.
+_Backend = Union[Literal["auto"], Literal["native"], Literal["jit"], Literal["interpreter"]]
 
 
 def run_vehicle(
@@ -192,7 +193,7 @@ def run_vehicle(
     RK4 at the control samples unless the model is stiff; ``"rk4"``,
     ``"dopri5"``, ``"stiff"``), ``step`` (``--step``, RK4's step in
     seconds, with ``solver="rk4"`` only), ``backend`` (``--backend``:
-    ``"auto"``, ``"native"``, ``"interpreter"``) and ``check_accuracy``
+    ``"auto"``, ``"native"``, ``"jit"``, ``"interpreter"``) and ``check_accuracy``
     (``--check-accuracy``: a second, refined run and the estimated error
     in ``summary["path"]["estimated_error"]``). The same keywords give the
     same bits as the same flags. A bad value raises

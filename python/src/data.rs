@@ -317,16 +317,12 @@ pub fn path_choice(
             ))
         }
     };
-    let evaluation = match backend {
-        "auto" => Evaluation::Auto,
-        "native" => Evaluation::Native,
-        "interpreter" => Evaluation::Interpreter,
-        other => {
-            return Err(format!(
-                "backend = {other:?}: one of \"auto\", \"native\", \"interpreter\""
-            ))
-        }
-    };
+    let evaluation = Evaluation::from_name(backend).ok_or_else(|| {
+        format!(
+            "backend = {backend:?}: one of {}",
+            Evaluation::NAMES.map(|n| format!("{n:?}")).join(", ")
+        )
+    })?;
     Ok(PathChoice {
         integrator,
         evaluation,

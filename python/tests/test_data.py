@@ -90,6 +90,21 @@ def test_run_cell_with_solver_and_backend_equals_the_cli(cli: Path, tmp_path: Pa
     assert r.summary["path"]["road"]["backend"] == "interpreter"
 
 
+def test_run_vehicle_on_the_jit_equals_the_cli_and_the_interpreter(cli: Path, tmp_path: Path) -> None:
+    out = tmp_path / "v.csv"
+    summary = cli_json(run_cli(cli, "vehicle", "--cycle", "eudc", "--backend", "jit",
+                               "--out", str(out), "--json"))
+    r = bondcell.run_vehicle(None, "eudc", backend="jit")
+    assert_same_bits(r, out)
+    assert r.summary == summary
+    assert r.summary["path"]["backend"] == "jit"
+    # The JIT's bits are the interpreter's (the backend named apart).
+    i = bondcell.run_vehicle(None, "eudc", backend="interpreter")
+    for name in r.columns:
+        assert np.array_equal(r[name], i[name], equal_nan=True), name
+    assert {**r.summary, "path": None} == {**i.summary, "path": None}
+
+
 def test_bad_path_keywords_name_the_keyword() -> None:
     with pytest.raises(bondcell.UsageError, match="solver"):
         bondcell.run_vehicle(None, "udds", solver="euler")  # type: ignore[arg-type]

@@ -65,6 +65,22 @@ pub enum Evaluation {
     Interpreter,
 }
 
+impl Evaluation {
+    /// The names a sweep spec, the Python package and `--backend` take.
+    pub const NAMES: [&'static str; 4] = ["auto", "native", "jit", "interpreter"];
+
+    /// The evaluation of one of [`Evaluation::NAMES`].
+    pub fn from_name(name: &str) -> Option<Evaluation> {
+        match name {
+            "auto" => Some(Evaluation::Auto),
+            "native" => Some(Evaluation::Native),
+            "jit" => Some(Evaluation::Jit),
+            "interpreter" => Some(Evaluation::Interpreter),
+            _ => None,
+        }
+    }
+}
+
 /// What a job or a command asks of the path of its runs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PathChoice {

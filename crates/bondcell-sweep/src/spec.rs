@@ -537,7 +537,7 @@ fn read_path(r: &mut Reader, root: &Node) -> Option<crate::PathChoice> {
         }
     };
     let solver = choice(r, "solver", &["auto", "rk4", "dopri5", "stiff"]);
-    let backend = choice(r, "backend", &["auto", "native", "interpreter"]);
+    let backend = choice(r, "backend", &Evaluation::NAMES);
     let step = get("step").and_then(|n| r.positive(n, "step"));
     let integrator = match (solver.as_deref(), step) {
         (Some("rk4"), step) => Integrator::Rk4 { step },
@@ -550,11 +550,10 @@ fn read_path(r: &mut Reader, root: &Node) -> Option<crate::PathChoice> {
         (Some("stiff"), None) => Integrator::Stiff,
         _ => Integrator::Auto,
     };
-    let evaluation = match backend.as_deref() {
-        Some("native") => Evaluation::Native,
-        Some("interpreter") => Evaluation::Interpreter,
-        _ => Evaluation::Auto,
-    };
+    let evaluation = backend
+        .as_deref()
+        .and_then(Evaluation::from_name)
+        .unwrap_or_default();
     let check_accuracy = match get("check_accuracy").map(|n| &n.value) {
         None => false,
         Some(Value::Bool(b)) => *b,
