@@ -186,7 +186,7 @@ fn the_series_car_on_either_cell_is_its_road_run_to_a_hundredth_over_whole_cycle
 ///   jumps 30 rad/s apart for speeds 0.002 m/s apart (US06, 185.6 s):
 ///   road and cell then take different operating points.
 #[test]
-#[ignore = "fails (issue #14 open): the Prius on the paper's 1 kHz cell, HWFET 0.068 and US06 0.204 km/h"]
+#[ignore = "fails, measured: the paper's 1 kHz kp = 50 cell lags the Prius (HWFET 0.068, US06 0.204 km/h); its cell is the passenger-car cell"]
 fn the_prius_on_the_paper_cell_over_hwfet_and_us06() {
     whole_cycles(
         "prius_2004",

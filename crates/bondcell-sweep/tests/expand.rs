@@ -241,7 +241,7 @@ fn bad_specs_are_refused_at_their_line_and_column_with_the_reason() {
         ),
         (
             "cell = \"c.toml\"\nbackend = \"gpu\"\n",
-            "`gpu` is not one of auto, native, interpreter",
+            "`gpu` is not one of auto, native, jit, interpreter",
         ),
         (
             "vehicle = \"v.toml\"\nstep = 0.01\n",
